@@ -1,0 +1,1 @@
+"""Post-processing of dpdbridge runs and the analytic capillary-bridge model."""
