@@ -151,7 +151,8 @@ def _table(c: model.ModelCurve, args) -> str:
             flags.append("u>u_max")
         lines.append(f"{c.u[i]:12.6g} {c.u[i] / c.h:10.4f} {c.F_over_gammaL[i]:13.6f} "
                      f"{c.k_over_gammaL[i]:13.6g} {c.E_over_gammaL[i]:13.6g}  "
-                     f"{c.regime[i]:<6}{(' (' + ', '.join(flags) + ')') if flags else ''}")
+                     f"{c.regime[i]:<6}{(' (' + ', '.join(flags) + ')') if flags else ''}"
+                     .rstrip())
     lines.append("k/(gamma L) in 1/(unit of L); E/(gamma L) in unit of L, E(0) = 0")
     return "\n".join(lines)
 
