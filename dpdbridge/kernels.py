@@ -1,0 +1,284 @@
+"""Numba kernels of the MDPD model (DESIGN §2).
+
+Pair force on i from j, r = |r_ij| < r_c, e = r_ij / r, r_ij = r_i - r_j:
+
+.. math::
+
+    F_{ij} = [A_{ij} w_c + B(\\bar\\rho_i + \\bar\\rho_j) w_d
+              - \\gamma w_c^2 (e \\cdot v_{ij}) + \\sigma w_c \\xi_{ij} / \\sqrt{dt}] e
+
+with w_c = 1 - r/r_c, w_d = 1 - r/r_d (0 beyond r_d) and sigma^2 = 2 gamma kT.
+
+Local density, no self term, one of two normalised kernels (each integrates to 1 over
+the sphere of radius r_d, so rho_bar of a uniform liquid of number density rho is rho):
+
+* ``warren``: W(r) = 15 / (2 pi r_d^3) (1 - r/r_d)^2 (Warren, PRE 68, 066702, 2003).
+  With it the conservative force derives from
+  U = sum_pairs A r_c w_c^2 / 2 + sum_i (pi B r_d^4 / 30) rho_bar_i^2.
+* ``lucy``: W(r) = 105 / (16 pi r_d^3) (1 + 3r/r_d)(1 - r/r_d)^3, as LAMMPS'
+  ``mdpd/rhosum``.  LAMMPS still uses the linear w_d in the force, so with this kernel
+  the force has no potential; it is offered for comparisons with LAMMPS on one model.
+
+Optional terms are passed as ``None`` to leave them out: numba prunes a branch on an
+argument that is ``None`` at compile time, so a scene without the many-body term, the
+thermostat or a virial request gets a kernel in which that code does not exist.
+
+Arrays: pos, vel, force [n, 3] float64; species [n] int64; tag [n] int64 (permanent
+particle ids that key the random numbers); start [n+1], index [m] the CSR neighbour list;
+box [3] lengths; inv_box [3] 1/L along periodic axes and 0 along the others.
+"""
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from .rng import pair_xi
+
+WARREN = 0
+LUCY = 1
+KERNELS = {"warren": WARREN, "lucy": LUCY}
+
+
+@njit(cache=True, inline="always")
+def _separation(pos, i, j, box, inv_box):
+    dx = pos[i, 0] - pos[j, 0]
+    dy = pos[i, 1] - pos[j, 1]
+    dz = pos[i, 2] - pos[j, 2]
+    dx -= box[0] * np.rint(dx * inv_box[0])
+    dy -= box[1] * np.rint(dy * inv_box[1])
+    dz -= box[2] * np.rint(dz * inv_box[2])
+    return dx, dy, dz
+
+
+@njit(cache=True, parallel=True)
+def local_density(pos, start, index, box, inv_box, r_d, kernel, rho):
+    """rho[i] = sum_j W(|r_ij|), the many-body density pass.  Writes into rho [n]."""
+    n = pos.shape[0]
+    rd2 = r_d * r_d
+    inv_rd = 1.0 / r_d
+    if kernel == WARREN:
+        norm = 15.0 / (2.0 * math.pi * r_d ** 3)
+    else:
+        norm = 105.0 / (16.0 * math.pi * r_d ** 3)
+    for i in prange(n):
+        s = 0.0
+        for k in range(start[i], start[i + 1]):
+            j = index[k]
+            dx, dy, dz = _separation(pos, i, j, box, inv_box)
+            r2 = dx * dx + dy * dy + dz * dz
+            if r2 < rd2:
+                q = 1.0 - math.sqrt(r2) * inv_rd
+                if kernel == WARREN:
+                    s += q * q
+                else:
+                    s += (4.0 - 3.0 * q) * q * q * q
+        rho[i] = norm * s
+
+
+@njit(cache=True, parallel=True)
+def pair_forces(pos, vel, species, tag, start, index, box, inv_box, A, r_c,
+                rho, B, r_d, thermo, key, step, force, virial):
+    """Pair forces of the MDPD model, written into force [n, 3].
+
+    rho : [n] local densities, or None for plain DPD (no many-body term).
+    thermo : [gamma, sigma, 1/sqrt(dt)] or None for no dissipative and random force;
+        vel is the velocity the dissipative force sees (the predicted one in MVV).
+    key, step : keys of the pair random numbers (see rng.pair_xi).
+    virial : [n, 6] or None; if given, receives each particle's half of the pair virial
+        sum_j r_ij (x) F_ij / 2 in the order xx, yy, zz, xy, xz, yz.
+    """
+    n = pos.shape[0]
+    rc2 = r_c * r_c
+    inv_rc = 1.0 / r_c
+    inv_rd = 1.0 / r_d
+    for i in prange(n):
+        si = species[i]
+        fx = 0.0
+        fy = 0.0
+        fz = 0.0
+        wxx = 0.0
+        wyy = 0.0
+        wzz = 0.0
+        wxy = 0.0
+        wxz = 0.0
+        wyz = 0.0
+        for k in range(start[i], start[i + 1]):
+            j = index[k]
+            dx, dy, dz = _separation(pos, i, j, box, inv_box)
+            r2 = dx * dx + dy * dy + dz * dz
+            if r2 >= rc2:
+                continue
+            r = math.sqrt(r2)
+            inv_r = 1.0 / r
+            wc = 1.0 - r * inv_rc
+            f = A[si, species[j]] * wc
+            if rho is not None:
+                wd = 1.0 - r * inv_rd
+                if wd > 0.0:
+                    f += B * (rho[i] + rho[j]) * wd
+            if thermo is not None:
+                ev = ((vel[i, 0] - vel[j, 0]) * dx + (vel[i, 1] - vel[j, 1]) * dy
+                      + (vel[i, 2] - vel[j, 2]) * dz) * inv_r
+                xi = pair_xi(key, step, tag[i], tag[j])
+                f += wc * (thermo[1] * thermo[2] * xi - thermo[0] * wc * ev)
+            f *= inv_r
+            fx += f * dx
+            fy += f * dy
+            fz += f * dz
+            if virial is not None:
+                wxx += f * dx * dx
+                wyy += f * dy * dy
+                wzz += f * dz * dz
+                wxy += f * dx * dy
+                wxz += f * dx * dz
+                wyz += f * dy * dz
+        force[i, 0] = fx
+        force[i, 1] = fy
+        force[i, 2] = fz
+        if virial is not None:
+            virial[i, 0] = 0.5 * wxx
+            virial[i, 1] = 0.5 * wyy
+            virial[i, 2] = 0.5 * wzz
+            virial[i, 3] = 0.5 * wxy
+            virial[i, 4] = 0.5 * wxz
+            virial[i, 5] = 0.5 * wyz
+
+
+@njit(cache=True, parallel=True)
+def potential_energy(pos, species, start, index, box, inv_box, A, r_c, rho, B, r_d):
+    """U = sum_pairs A r_c w_c^2 / 2 + sum_i (pi B r_d^4 / 30) rho_i^2 (Warren kernel).
+
+    rho is None for plain DPD.  Each pair is seen from both sides, hence the 1/4.
+    """
+    n = pos.shape[0]
+    rc2 = r_c * r_c
+    inv_rc = 1.0 / r_c
+    e = np.zeros(n)
+    for i in prange(n):
+        si = species[i]
+        s = 0.0
+        for k in range(start[i], start[i + 1]):
+            j = index[k]
+            dx, dy, dz = _separation(pos, i, j, box, inv_box)
+            r2 = dx * dx + dy * dy + dz * dz
+            if r2 < rc2:
+                wc = 1.0 - math.sqrt(r2) * inv_rc
+                s += A[si, species[j]] * wc * wc
+        e[i] = 0.25 * r_c * s
+        if rho is not None:
+            e[i] += math.pi * B * r_d ** 4 / 30.0 * rho[i] * rho[i]
+    return e.sum()
+
+
+@njit(cache=True)
+def _slab_members(pos, box, nslab):
+    """Particles of each slab along x (counting sort, increasing index within a slab)."""
+    n = pos.shape[0]
+    slab = np.empty(n, dtype=np.int64)
+    start = np.zeros(nslab + 1, dtype=np.int64)
+    for i in range(n):
+        s = int(pos[i, 0] / box[0] * nslab)
+        s = min(max(s, 0), nslab - 1)
+        slab[i] = s
+        start[s + 1] += 1
+    for s in range(nslab):
+        start[s + 1] += start[s]
+    fill = start[:-1].copy()
+    members = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        members[fill[slab[i]]] = i
+        fill[slab[i]] += 1
+    return slab, start, members
+
+
+@njit(cache=True, parallel=True)
+def _ou_sweep_colour(tasks, pos, vel, tag, start, index, box, inv_box, r_c, gamma, kT, dt,
+                     key, step, slab, slab_start, members, nslab, periodic_x, virial):
+    rc2 = r_c * r_c
+    inv_rc = 1.0 / r_c
+    for t in prange(tasks.shape[0]):
+        s = tasks[t]
+        nxt = s + 1
+        if nxt == nslab:
+            nxt = 0 if periodic_x else -1
+        for m in range(slab_start[s], slab_start[s + 1]):
+            i = members[m]
+            for k in range(start[i], start[i + 1]):
+                j = index[k]
+                sj = slab[j]
+                if not ((sj == s and j > i) or sj == nxt):
+                    continue
+                dx, dy, dz = _separation(pos, i, j, box, inv_box)
+                r2 = dx * dx + dy * dy + dz * dz
+                if r2 >= rc2:
+                    continue
+                r = math.sqrt(r2)
+                ex = dx / r
+                ey = dy / r
+                ez = dz / r
+                wc = 1.0 - r * inv_rc
+                # relative velocity along e is an Ornstein-Uhlenbeck process of rate
+                # 2 gamma wc^2 (unit masses) and stationary variance 2 kT: solve it exactly
+                q = (vel[i, 0] - vel[j, 0]) * ex + (vel[i, 1] - vel[j, 1]) * ey \
+                    + (vel[i, 2] - vel[j, 2]) * ez
+                a = math.exp(-2.0 * gamma * wc * wc * dt)
+                xi = pair_xi(key, step, tag[i], tag[j])
+                dq = q * (a - 1.0) + math.sqrt(2.0 * kT * (1.0 - a * a)) * xi
+                h = 0.5 * dq
+                vel[i, 0] += h * ex
+                vel[i, 1] += h * ey
+                vel[i, 2] += h * ez
+                vel[j, 0] -= h * ex
+                vel[j, 1] -= h * ey
+                vel[j, 2] -= h * ez
+                if virial is not None:
+                    # impulse h e over dt, as a force, times r_ij; both halves on i and j
+                    g = h / dt * r
+                    w0 = g * ex * ex
+                    w1 = g * ey * ey
+                    w2 = g * ez * ez
+                    w3 = g * ex * ey
+                    w4 = g * ex * ez
+                    w5 = g * ey * ez
+                    virial[i, 0] += 0.5 * w0
+                    virial[i, 1] += 0.5 * w1
+                    virial[i, 2] += 0.5 * w2
+                    virial[i, 3] += 0.5 * w3
+                    virial[i, 4] += 0.5 * w4
+                    virial[i, 5] += 0.5 * w5
+                    virial[j, 0] += 0.5 * w0
+                    virial[j, 1] += 0.5 * w1
+                    virial[j, 2] += 0.5 * w2
+                    virial[j, 3] += 0.5 * w3
+                    virial[j, 4] += 0.5 * w4
+                    virial[j, 5] += 0.5 * w5
+
+
+def slab_colours(nslab, periodic_x):
+    """Colour the x-slabs so that the slabs of one colour touch disjoint particles.
+
+    Slab s updates pairs inside s and between s and s+1; two slabs two apart are
+    independent.  With periodic x and an odd count, the last slab gets a colour of its own.
+    """
+    s = np.arange(nslab)
+    if periodic_x and nslab % 2 == 1:
+        return [s[:-1][0::2], s[1::2], s[-1:]]
+    return [s[0::2], s[1::2]]
+
+
+def ou_sweep(pos, vel, tag, start, index, box, inv_box, periodic_x, r_c, gamma, kT, dt,
+             key, step, virial=None):
+    """One Shardlow sweep: every pair's dissipative+random update over dt, in turn.
+
+    The pair updates are applied one after another (each sees the velocities the previous
+    ones left), in an order fixed by the positions alone: x-slabs of width >= r_c, by
+    colour, then particles by index, then neighbours by index.  Slabs of one colour run in
+    parallel, touching disjoint particles, so the result does not depend on the thread
+    count.  Conserves momentum pair by pair.
+    """
+    nslab = int(box[0] // r_c)
+    slab, slab_start, members = _slab_members(pos, box, nslab)
+    for tasks in slab_colours(nslab, periodic_x):
+        _ou_sweep_colour(tasks, pos, vel, tag, start, index, box, inv_box, r_c, gamma, kT, dt,
+                         key, step, slab, slab_start, members, nslab, periodic_x, virial)
