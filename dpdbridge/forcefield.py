@@ -1,0 +1,129 @@
+"""The MDPD force field: parameters, and the force computation assembled from the terms
+a scene calls for.
+
+A term that is off is never called and never compiled: the density pass runs only when
+B != 0, and the dissipative/random force only when gamma > 0 (see kernels.py for how the
+fused pair kernel drops them).
+"""
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import kernels
+from .rng import seed_key
+
+
+@dataclass(frozen=True)
+class Fluid:
+    """Parameters of the MDPD liquid (DPD units: r_c, kT, m = 1).
+
+    A : [ns, ns] symmetric, conservative amplitudes A_ij (negative: attractive)
+    B : many-body repulsion, one value for all pairs (Warren's no-go result)
+    r_c, r_d : cutoffs of the attractive and the many-body terms
+    gamma : dissipative friction; sigma^2 = 2 gamma kT
+    kT : temperature
+    kernel : "warren" or "lucy" (normalisation of the local density)
+    gravity : [3] body acceleration, or None
+    species : names, in the order of A's rows
+    """
+
+    A: np.ndarray
+    B: float = 25.0
+    r_c: float = 1.0
+    r_d: float = 0.75
+    gamma: float = 4.5
+    kT: float = 1.0
+    kernel: str = "warren"
+    gravity: np.ndarray | None = None
+    species: tuple = ("liquid",)
+
+    @property
+    def sigma(self):
+        return float(np.sqrt(2.0 * self.gamma * self.kT))
+
+    @property
+    def many_body(self):
+        return self.B != 0.0
+
+    @property
+    def thermostat(self):
+        return self.gamma > 0.0
+
+
+@dataclass
+class State:
+    """Everything that determines the future of a run (besides its scene and seed).
+
+    pos, vel, force : [n, 3]; species, tag : [n] int64; step : steps done.
+    force holds the forces of the last evaluation, which the next velocity kick uses.
+    """
+
+    pos: np.ndarray
+    vel: np.ndarray
+    species: np.ndarray
+    tag: np.ndarray
+    force: np.ndarray = None
+    step: int = 0
+    rho: np.ndarray = field(default=None, repr=False)
+
+    @property
+    def n(self):
+        return self.pos.shape[0]
+
+
+class ForceField:
+    """Computes forces from the terms the fluid needs, and nothing else."""
+
+    def __init__(self, fluid, box, periodic, seed):
+        self.fluid = fluid
+        self.box = np.asarray(box, dtype=np.float64)
+        self.periodic = np.asarray(periodic, dtype=np.bool_)
+        self.inv_box = np.where(self.periodic, 1.0 / self.box, 0.0)
+        self.A = np.ascontiguousarray(fluid.A, dtype=np.float64)
+        self.key = seed_key(seed)
+        self.kernel_id = kernels.KERNELS[fluid.kernel]
+        self.gravity = None if fluid.gravity is None else np.asarray(fluid.gravity, dtype=np.float64)
+
+    def effects(self):
+        f = self.fluid
+        out = ["pair conservative force A_ij w_c"]
+        if f.many_body:
+            out.append(f"many-body density term B(rho_i+rho_j) w_d, {f.kernel} kernel")
+        if self.gravity is not None:
+            out.append("gravity")
+        return out
+
+    def compute(self, st, nl, vel_dissipative=None, thermo=None, virial=None):
+        """Fill st.force at st.pos; thermo = [gamma, sigma, 1/sqrt(dt)] adds the DPD
+        dissipative and random forces (seen with vel_dissipative) in the same pass."""
+        f = self.fluid
+        rho = None
+        if f.many_body:
+            if st.rho is None or st.rho.shape[0] != st.n:
+                st.rho = np.empty(st.n)
+            kernels.local_density(st.pos, nl.start, nl.index, self.box, self.inv_box,
+                                  f.r_d, self.kernel_id, st.rho)
+            rho = st.rho
+        if st.force is None or st.force.shape != st.pos.shape:
+            st.force = np.empty_like(st.pos)
+        vel = st.vel if vel_dissipative is None else vel_dissipative
+        kernels.pair_forces(st.pos, vel, st.species, st.tag, nl.start, nl.index, self.box,
+                            self.inv_box, self.A, f.r_c, rho, f.B, f.r_d, thermo, self.key,
+                            st.step, st.force, virial)
+        if self.gravity is not None:
+            st.force += self.gravity
+
+    def potential_energy(self, st, nl):
+        """Total potential energy (Warren kernel or plain DPD only: see kernels)."""
+        f = self.fluid
+        rho = None
+        if f.many_body:
+            rho = np.empty(st.n)
+            kernels.local_density(st.pos, nl.start, nl.index, self.box, self.inv_box,
+                                  f.r_d, self.kernel_id, rho)
+        u = kernels.potential_energy(st.pos, st.species, nl.start, nl.index, self.box,
+                                     self.inv_box, self.A, f.r_c, rho, f.B, f.r_d)
+        if self.gravity is not None:
+            u -= float(np.sum(st.pos @ self.gravity))
+        return u

@@ -1,0 +1,137 @@
+"""Time integrators.
+
+``shardlow`` (the default): velocity Verlet for the conservative forces, preceded each
+step by a Shardlow sweep (Shardlow, SIAM J. Sci. Comput. 24, 1267, 2003) in which every
+pair's dissipative and random force is integrated exactly over dt, pair after pair.  The
+thermostat part then has no time-step error of its own, which keeps the kinetic
+temperature at kT far better than the Groot-Warren scheme at the same dt.
+
+``mvv``: Groot & Warren's modified velocity Verlet (J. Chem. Phys. 107, 4423, 1997) with
+their lambda, in the form of LAMMPS' ``fix mvv/dpd``: the dissipative force is evaluated
+with a predicted velocity v + lambda dt F/m.  Kept for parity with LAMMPS.
+
+With gamma = 0 both reduce to plain velocity Verlet (NVE) and draw no random numbers.
+All masses are 1.
+"""
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from . import kernels
+
+
+@njit(cache=True, parallel=True)
+def _kick_drift(pos, vel, force, dt, box, periodic):
+    """v += dt/2 F; x += dt v; wrap x into the box along periodic axes."""
+    h = 0.5 * dt
+    for i in prange(pos.shape[0]):
+        for d in range(3):
+            vel[i, d] += h * force[i, d]
+            x = pos[i, d] + dt * vel[i, d]
+            if periodic[d]:
+                x -= box[d] * math.floor(x / box[d])
+                if x >= box[d]:
+                    x -= box[d]
+            pos[i, d] = x
+
+
+@njit(cache=True, parallel=True)
+def _kick(vel, force, h):
+    for i in prange(vel.shape[0]):
+        for d in range(3):
+            vel[i, d] += h * force[i, d]
+
+
+@njit(cache=True, parallel=True)
+def _mvv_drift(pos, vel, force, vpred, dt, lam, box, periodic):
+    """LAMMPS fix mvv/dpd initial_integrate: v <- v + dt/2 F, x <- x + dt v,
+    predicted v~ = v_old + lambda dt F (written into vpred)."""
+    h = 0.5 * dt
+    for i in prange(pos.shape[0]):
+        for d in range(3):
+            vpred[i, d] = vel[i, d] + lam * dt * force[i, d]
+            vel[i, d] += h * force[i, d]
+            x = pos[i, d] + dt * vel[i, d]
+            if periodic[d]:
+                x -= box[d] * math.floor(x / box[d])
+                if x >= box[d]:
+                    x -= box[d]
+            pos[i, d] = x
+
+
+class Shardlow:
+    name = "shardlow"
+
+    def __init__(self, ff, dt):
+        self.ff = ff
+        self.dt = float(dt)
+
+    def describe(self):
+        if self.ff.fluid.thermostat:
+            return [f"thermostat: Shardlow sweep, exact pair Ornstein-Uhlenbeck update (gamma={self.ff.fluid.gamma:g})",
+                    "integrator: velocity Verlet (conservative forces)"]
+        return ["integrator: velocity Verlet, NVE (gamma = 0: no thermostat)"]
+
+    def step(self, st, nl, virial=None):
+        ff, f, dt = self.ff, self.ff.fluid, self.dt
+        if f.thermostat:
+            # pairs are taken from the list valid at the current positions
+            kernels.ou_sweep(st.pos, st.vel, st.tag, nl.start, nl.index, ff.box, ff.inv_box,
+                             bool(ff.periodic[0]), f.r_c, f.gamma, f.kT, dt, ff.key, st.step,
+                             virial)
+        _kick_drift(st.pos, st.vel, st.force, dt, ff.box, ff.periodic)
+        st.step += 1
+        nl.update(st.pos)
+        if virial is not None and f.thermostat:
+            # the sweep wrote its impulse virial; add the conservative part on top
+            extra = np.empty_like(virial)
+            ff.compute(st, nl, virial=extra)
+            virial += extra
+        else:
+            ff.compute(st, nl, virial=virial)
+        _kick(st.vel, st.force, 0.5 * dt)
+
+    def initial_forces(self, st, nl):
+        self.ff.compute(st, nl)
+
+
+class ModifiedVelocityVerlet:
+    name = "mvv"
+
+    def __init__(self, ff, dt, lam=0.5):
+        self.ff = ff
+        self.dt = float(dt)
+        self.lam = float(lam)
+        self._vpred = None
+        f = ff.fluid
+        self.thermo = np.array([f.gamma, f.sigma, 1.0 / math.sqrt(dt)]) if f.thermostat else None
+
+    def describe(self):
+        if self.thermo is not None:
+            return [f"thermostat: DPD dissipative + random pair forces (gamma={self.ff.fluid.gamma:g})",
+                    f"integrator: Groot-Warren modified velocity Verlet, lambda={self.lam:g}"]
+        return ["integrator: velocity Verlet, NVE (gamma = 0: no thermostat)"]
+
+    def step(self, st, nl, virial=None):
+        ff, dt = self.ff, self.dt
+        if self._vpred is None or self._vpred.shape != st.vel.shape:
+            self._vpred = np.empty_like(st.vel)
+        _mvv_drift(st.pos, st.vel, st.force, self._vpred, dt, self.lam, ff.box, ff.periodic)
+        st.step += 1
+        nl.update(st.pos)
+        ff.compute(st, nl, vel_dissipative=self._vpred, thermo=self.thermo, virial=virial)
+        _kick(st.vel, st.force, 0.5 * dt)
+
+    def initial_forces(self, st, nl):
+        ff = self.ff
+        ff.compute(st, nl, thermo=self.thermo)
+
+
+def make_integrator(name, ff, dt, lam=0.5):
+    if name == "shardlow":
+        return Shardlow(ff, dt)
+    if name == "mvv":
+        return ModifiedVelocityVerlet(ff, dt, lam)
+    raise ValueError(f"unknown integrator {name!r}")
