@@ -1,0 +1,165 @@
+"""HDF5 output laid out after H5MD 1.1 (de Buyl et al., Comput. Phys. Commun. 185, 1546, 2014).
+
+    /h5md                       version, creator, author
+    /parameters                 attrs: scene (resolved TOML), effects (JSON list), version,
+                                seed, integrator, rng_counter (last step written)
+    /observables/<name>/{step,time,value}   flat names, appended block by block
+    /particles/all/box          edges, boundary
+    /particles/all/{position,velocity,force}/{step,time,value}   one frame per checkpoint
+    /particles/all/{species,tag}
+
+All datasets are created before the run starts and the file is then written in SWMR
+mode (single writer, multiple readers): HDF5 orders its metadata writes so that the file
+stays readable if the process is killed.  A checkpoint is valid once the `step` entries
+of all three particle elements are written, which happens last; the observables are
+flushed together with it.  A resumed run drops samples taken after its last valid
+checkpoint and appends from there.
+"""
+
+import json
+
+import h5py
+import numpy as np
+
+from . import __version__
+
+_FRAME_ELEMENTS = ("position", "velocity", "force")
+
+
+class OutputError(RuntimeError):
+    pass
+
+
+def _appendable(group, name, shape, dtype, chunk_rows):
+    return group.create_dataset(name, shape=(0,) + tuple(shape), maxshape=(None,) + tuple(shape),
+                                dtype=dtype, chunks=(chunk_rows,) + tuple(shape))
+
+
+def _append(ds, rows):
+    n = ds.shape[0]
+    ds.resize(n + len(rows), axis=0)
+    ds[n:] = rows
+
+
+class RunFile:
+    """Writer of one run's file.  `create` starts a new file, `reopen` continues one."""
+
+    def __init__(self, h5, observables, dt):
+        self.h5 = h5
+        self.dt = dt
+        self.observables = observables
+        self.buffer = {o.name: ([], []) for o in observables}
+
+    @classmethod
+    def create(cls, path, scene_text, effects, seed, integrator, n, box, observables, shapes, species, tag, dt,
+               species_names):
+        try:
+            h5 = h5py.File(path, "w", libver="latest")
+        except OSError as e:
+            raise OutputError(f"{path}: cannot create the output file ({e})") from None
+        h5md = h5.create_group("h5md")
+        h5md.attrs["version"] = np.array([1, 1])
+        h5md.create_group("creator").attrs.update({"name": "dpdbridge", "version": __version__})
+        h5md.create_group("author").attrs["name"] = "dpdbridge user"
+        par = h5.create_group("parameters")
+        par.attrs.update({"scene": scene_text, "effects": json.dumps(effects), "version": __version__,
+                          "seed": int(seed), "integrator": integrator, "rng_counter": 0,
+                          "species_names": json.dumps(list(species_names))})
+        obs = h5.create_group("observables")
+        for o, shape in zip(observables, shapes):
+            g = obs.create_group(o.name)
+            _appendable(g, "step", (), np.int64, 1024)
+            _appendable(g, "time", (), np.float64, 1024)
+            _appendable(g, "value", shape, np.float64, max(1, 4096 // max(1, int(np.prod(shape)))))
+        allp = h5.create_group("particles/all")
+        b = allp.create_group("box")
+        b.attrs["dimension"] = 3
+        b.attrs["boundary"] = np.array([b"periodic"] * 3)
+        b.create_dataset("edges", data=np.asarray(box, dtype=np.float64))
+        for name in _FRAME_ELEMENTS:
+            g = allp.create_group(name)
+            _appendable(g, "step", (), np.int64, 16)
+            _appendable(g, "time", (), np.float64, 16)
+            _appendable(g, "value", (n, 3), np.float64, 1)
+        allp.create_dataset("species", data=species)
+        allp.create_dataset("tag", data=tag)
+        h5.swmr_mode = True
+        return cls(h5, observables, dt)
+
+    @classmethod
+    def reopen(cls, path, observables, dt, at_step):
+        h5 = h5py.File(path, "r+", libver="latest")
+        for o in observables:
+            g = h5["observables"][o.name]
+            keep = int(np.searchsorted(g["step"][:], at_step, side="right"))
+            for k in ("step", "time", "value"):
+                g[k].resize(keep, axis=0)
+        frames = valid_frames(h5)
+        for name in _FRAME_ELEMENTS:
+            for k in ("step", "time", "value"):
+                h5["particles/all"][name][k].resize(frames, axis=0)
+        h5.swmr_mode = True
+        return cls(h5, observables, dt)
+
+    def record(self, step, values):
+        for o, v in zip(self.observables, values):
+            steps, vals = self.buffer[o.name]
+            steps.append(step)
+            vals.append(v)
+
+    def checkpoint(self, st):
+        """Append buffered samples and a frame of the state; flush."""
+        for o in self.observables:
+            steps, vals = self.buffer[o.name]
+            if steps:
+                g = self.h5["observables"][o.name]
+                _append(g["value"], np.asarray(vals, dtype=np.float64))
+                _append(g["time"], np.asarray(steps, dtype=np.float64) * self.dt)
+                _append(g["step"], np.asarray(steps, dtype=np.int64))
+            self.buffer[o.name] = ([], [])
+        allp = self.h5["particles/all"]
+        for name, arr in zip(_FRAME_ELEMENTS, (st.pos, st.vel, st.force)):
+            _append(allp[name]["value"], arr[None])
+        for name in _FRAME_ELEMENTS:
+            _append(allp[name]["time"], [st.step * self.dt])
+            _append(allp[name]["step"], [st.step])
+        self.h5["parameters"].attrs["rng_counter"] = st.step
+        self.h5.flush()
+
+    def close(self):
+        self.h5.close()
+
+
+def valid_frames(h5):
+    allp = h5["particles/all"]
+    return min(min(allp[name][k].shape[0] for k in ("step", "time", "value")) for name in _FRAME_ELEMENTS)
+
+
+def open_run(path):
+    """Open a dpdbridge output for reading, or raise OutputError saying why it is not one."""
+    try:
+        h5 = h5py.File(path, "r", libver="latest", swmr=True)
+    except FileNotFoundError:
+        raise OutputError(f"{path}: no such file") from None
+    except OSError as e:
+        raise OutputError(f"{path}: not a readable HDF5 file ({str(e).split(';')[0]})") from None
+    if "h5md" not in h5 or "parameters" not in h5 or "scene" not in h5["parameters"].attrs:
+        h5.close()
+        raise OutputError(f"{path}: not a dpdbridge output (no /h5md or /parameters/scene)")
+    return h5
+
+
+def read_last_frame(h5):
+    """(step, position, velocity, force, species, tag) of the last valid checkpoint."""
+    k = valid_frames(h5) - 1
+    if k < 0:
+        raise OutputError(f"{h5.filename}: holds no checkpoint to resume from")
+    allp = h5["particles/all"]
+    step = int(allp["position"]["step"][k])
+    return (step, allp["position"]["value"][k], allp["velocity"]["value"][k], allp["force"]["value"][k],
+            allp["species"][:], allp["tag"][:])
+
+
+def read_observable(h5, name):
+    g = h5["observables"][name]
+    return g["step"][:], g["value"][:]

@@ -1,0 +1,148 @@
+"""A run: the scene's terms assembled into a step, the loop, sampling and checkpoints."""
+
+import signal
+import sys
+
+import numba
+import numpy as np
+
+from . import build, output, scene as scenes
+from .forcefield import Fluid, ForceField, State
+from .integrators import make_integrator
+from .neighbours import NeighbourList
+from .observables import make_observables
+
+
+class RunError(RuntimeError):
+    """A run that had to stop; what was finished is in the output."""
+
+
+def fluid_from_scene(scene):
+    fl = scene["fluid"]
+    return Fluid(A=scenes.pair_matrix(fl), B=fl["B"], r_c=fl["r_c"], r_d=fl["r_d"], gamma=fl["gamma"],
+                 kT=fl["kT"], kernel=fl["density_kernel"],
+                 gravity=None if fl["gravity"] is None else np.asarray(fl["gravity"], dtype=float),
+                 species=tuple(fl["species"]))
+
+
+def set_threads(threads):
+    n = numba.config.NUMBA_NUM_THREADS if threads == 0 else min(threads, numba.config.NUMBA_NUM_THREADS)
+    numba.set_num_threads(n)
+    return n
+
+
+class Simulation:
+    """Holds a run's state and the operators its scene calls for.
+
+    >>> sim = Simulation(scenes.parse(open("inputs/bulk.toml").read()))
+    >>> sim.advance(100)
+    """
+
+    def __init__(self, scene, state=None):
+        self.scene = scene
+        self.fluid = fluid_from_scene(scene)
+        run = scene["run"]
+        self.box = np.asarray(scene["box"]["size"], dtype=np.float64)
+        self.periodic = np.array([True, True, True])
+        self.volume = float(np.prod(self.box))
+        self.forcefield = ForceField(self.fluid, self.box, self.periodic, run["seed"])
+        self.neighbours = NeighbourList(self.box, self.periodic, self.fluid.r_c, run["skin"])
+        self.integrator = make_integrator(run["integrator"], self.forcefield, run["dt"], run["lambda"])
+        self.observables = make_observables(scene)
+        self.needs_virial = any(o.needs_virial for o in self.observables)
+        if state is None:
+            state = build.initial_state(scene, np.random.default_rng(run["seed"]))
+            self.neighbours.update(state.pos)
+            self.state = state
+            self.integrator.initial_forces(state, self.neighbours)
+        else:
+            self.state = state
+            self.neighbours.update(state.pos)
+
+    def effects(self):
+        """What this run computes, in words (printed at start, stored in the output)."""
+        eff = self.forcefield.effects() + self.integrator.describe()
+        eff.append("observables: " + (", ".join(o.name for o in self.observables) or "none"))
+        return eff
+
+    def is_sampling_step(self, step):
+        out = self.scene["output"]
+        return step > self.scene["run"]["equilibration"] and step % out["every"] == 0
+
+    def step(self):
+        """Advance one step; return the observable values if this step is sampled, else None."""
+        nxt = self.state.step + 1
+        sampling = self.is_sampling_step(nxt) and self.observables
+        virial = np.zeros((self.state.n, 6)) if sampling and self.needs_virial else None
+        self.integrator.step(self.state, self.neighbours, virial)
+        if sampling:
+            return [o.sample(self, virial) for o in self.observables]
+        return None
+
+    def advance(self, nsteps):
+        for _ in range(nsteps):
+            self.step()
+
+
+def _interrupt_flag():
+    flag = {"stop": False}
+
+    def handler(signum, frame):
+        flag["stop"] = True
+
+    return flag, handler
+
+
+def run(scene, path, total_steps, resume=False, quiet=False, log=print):
+    """Run `scene` up to `total_steps`, writing `path`; with resume=True continue `path`.
+
+    Returns the Simulation.  SIGINT ends the run after the current step, with a checkpoint.
+    """
+    from tqdm import tqdm
+
+    threads = set_threads(scene["run"]["threads"])
+    if resume:
+        with output.open_run(path) as h5:
+            step, pos, vel, force, species, tag = output.read_last_frame(h5)
+        state = State(pos=np.ascontiguousarray(pos), vel=np.ascontiguousarray(vel), species=species, tag=tag,
+                      force=np.ascontiguousarray(force), step=step)
+        sim = Simulation(scene, state)
+        out = output.RunFile.reopen(path, sim.observables, scene["run"]["dt"], step)
+        log(f"resuming {path} at step {step} of {total_steps}")
+    else:
+        sim = Simulation(scene)
+        shapes = [o.shape(sim) for o in sim.observables]
+        out = output.RunFile.create(path, scenes.dumps(scene), sim.effects(), scene["run"]["seed"],
+                                    scene["run"]["integrator"], sim.state.n, sim.box, sim.observables, shapes,
+                                    sim.state.species, sim.state.tag, scene["run"]["dt"], sim.fluid.species)
+        out.checkpoint(sim.state)
+    st = sim.state
+    log(f"{st.n} particles, box {' x '.join(f'{x:g}' for x in sim.box)}, dt {scene['run']['dt']:g}, "
+        f"{threads} thread(s); effects:")
+    for e in sim.effects():
+        log(f"  - {e}")
+    every_ckpt = scene["output"]["checkpoint"]
+    flag, handler = _interrupt_flag()
+    old = signal.signal(signal.SIGINT, handler)
+    bar = tqdm(total=total_steps, initial=st.step, unit="step", disable=quiet, file=sys.stderr,
+               smoothing=0.1, mininterval=0.5, dynamic_ncols=True)
+    try:
+        while st.step < total_steps and not flag["stop"]:
+            values = sim.step()
+            if values is not None:
+                out.record(st.step, values)
+            if st.step % every_ckpt == 0 or st.step == total_steps:
+                if not (np.isfinite(st.pos).all() and np.isfinite(st.vel).all()):
+                    raise RunError(f"non-finite positions or velocities by step {st.step}: the run is unstable; "
+                                   f"reduce run.dt (now {scene['run']['dt']:g})")
+                out.checkpoint(st)
+            bar.update(1)
+        if flag["stop"]:
+            out.checkpoint(st)
+            log(f"interrupted at step {st.step}: checkpoint written; continue with --resume {path}")
+    finally:
+        bar.close()
+        signal.signal(signal.SIGINT, old)
+        out.close()
+    sim.interrupted = flag["stop"]
+    return sim
