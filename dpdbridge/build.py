@@ -11,8 +11,24 @@ def _spatial_order(pos, cell):
     return np.lexsort((c[:, 2], c[:, 1], c[:, 0]))
 
 
+def lattice_fill(lo, hi, n, rng, jitter=0.1):
+    """n points on a simple cubic lattice that fills the region [lo, hi) (sites taken at
+    random where the lattice has more than n), each moved by a random fraction `jitter`
+    of the spacing.  A random placement has overlaps whose energy turns into heat for
+    hundreds of steps; a lattice at the liquid's density melts in a few dozen."""
+    size = hi - lo
+    spacing = (np.prod(size) / n) ** (1.0 / 3.0)
+    counts = np.maximum(1, np.ceil(size / spacing - 1e-9).astype(np.int64))
+    while np.prod(counts) < n:
+        counts[np.argmax(size / counts)] += 1
+    axes = [lo[d] + (np.arange(counts[d]) + 0.5) * size[d] / counts[d] for d in range(3)]
+    sites = np.array(np.meshgrid(*axes, indexing="ij")).reshape(3, -1).T
+    sites = sites[rng.choice(sites.shape[0], size=n, replace=False)]
+    return sites + (rng.random((n, 3)) - 0.5) * jitter * size / counts
+
+
 def initial_state(scene, rng):
-    """Random positions at geometry.density in the liquid region, Maxwell velocities at kT
+    """Lattice positions at geometry.density in the liquid region, Maxwell velocities at kT
     with zero total momentum.  Particles are stored in cell order for memory locality."""
     box = np.asarray(scene["box"]["size"], dtype=float)
     geo = scene["geometry"]
@@ -23,7 +39,7 @@ def initial_state(scene, rng):
         lo[2] = 0.5 * (box[2] - t)
         hi[2] = 0.5 * (box[2] + t)
     n = int(round(geo["density"] * np.prod(hi - lo)))
-    pos = lo + rng.random((n, 3)) * (hi - lo)
+    pos = lattice_fill(lo, hi, n, rng)
     pos = pos[_spatial_order(pos, scene["fluid"]["r_c"] + scene["run"]["skin"])]
     kT = scene["fluid"]["kT"]
     vel = rng.normal(scale=np.sqrt(kT), size=(n, 3))

@@ -141,8 +141,8 @@ def open_run(path):
         h5 = h5py.File(path, "r", libver="latest", swmr=True)
     except FileNotFoundError:
         raise OutputError(f"{path}: no such file") from None
-    except OSError as e:
-        raise OutputError(f"{path}: not a readable HDF5 file ({str(e).split(';')[0]})") from None
+    except (OSError, RuntimeError) as e:
+        raise OutputError(f"{path}: not a readable HDF5 file ({str(e).split(';')[0].strip()})") from None
     if "h5md" not in h5 or "parameters" not in h5 or "scene" not in h5["parameters"].attrs:
         h5.close()
         raise OutputError(f"{path}: not a dpdbridge output (no /h5md or /parameters/scene)")

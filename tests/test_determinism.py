@@ -1,0 +1,74 @@
+"""Bit-for-bit reproducibility: thread count, resume, kill."""
+
+import numba
+import numpy as np
+import pytest
+
+from dpdbridge import cli, output
+from dpdbridge.simulation import Simulation
+
+from conftest import make_scene
+
+
+def final_state(path):
+    with output.open_run(path) as h5:
+        return output.read_last_frame(h5)
+
+
+@pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="needs 2 threads")
+@pytest.mark.parametrize("integrator", ["shardlow", "mvv"])
+def test_one_and_two_threads_give_the_same_trajectory(integrator):
+    states = []
+    for t in (1, 2):
+        numba.set_num_threads(t)
+        sim = Simulation(make_scene([f"run.integrator='{integrator}'", "box.size=[8.0, 5.0, 5.0]"]))
+        sim.advance(60)
+        states.append((sim.state.pos.copy(), sim.state.vel.copy()))
+    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    assert np.array_equal(states[0][0], states[1][0])
+    assert np.array_equal(states[0][1], states[1][1])
+
+
+def _write_scene(tmp_path, integrator):
+    p = tmp_path / "s.toml"
+    p.write_text(f"""
+[box]
+size = [5.0, 5.0, 5.0]
+[run]
+steps = 300
+integrator = "{integrator}"
+equilibration = 20
+[output]
+every = 5
+checkpoint = 70
+observables = ["temperature", "pressure_tensor"]
+""")
+    return p
+
+
+@pytest.mark.parametrize("integrator", ["shardlow", "mvv"])
+def test_resume_gives_the_straight_run_bit_for_bit(tmp_path, integrator):
+    scene = _write_scene(tmp_path, integrator)
+    straight, part = tmp_path / "straight.h5", tmp_path / "part.h5"
+    assert cli.main(["run", str(scene), "-o", str(straight), "--quiet"]) == 0
+    assert cli.main(["run", str(scene), "-o", str(part), "--steps", "150", "--quiet"]) == 0
+    assert final_state(part)[0] == 150
+    assert cli.main(["run", "--resume", str(part), "--steps", "300", "--quiet"]) == 0
+    a, b = final_state(straight), final_state(part)
+    assert a[0] == b[0] == 300
+    for x, y in zip(a[1:], b[1:]):
+        assert np.array_equal(x, y)
+    with output.open_run(straight) as h5s, output.open_run(part) as h5p:
+        for name in ("temperature", "pressure_tensor"):
+            s1, v1 = output.read_observable(h5s, name)
+            s2, v2 = output.read_observable(h5p, name)
+            assert np.array_equal(s1, s2) and np.array_equal(v1, v2)
+
+
+def test_resume_with_a_different_scene_is_refused(tmp_path, capsys):
+    scene = _write_scene(tmp_path, "shardlow")
+    part = tmp_path / "part.h5"
+    assert cli.main(["run", str(scene), "-o", str(part), "--steps", "40", "--quiet"]) == 0
+    rc = cli.main(["run", str(scene), "--resume", str(part), "--set", "run.dt=0.005", "--steps", "60", "--quiet"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1 and "differs" in err[0]

@@ -1,0 +1,135 @@
+"""Analytic two-particle forces for each term and both density kernels; Newton's third law."""
+
+import math
+
+import numpy as np
+import pytest
+
+from dpdbridge import kernels
+from dpdbridge.forcefield import Fluid, ForceField, State
+from dpdbridge.neighbours import NeighbourList
+from dpdbridge.rng import pair_xi, seed_key
+
+BOX = np.array([6.0, 6.0, 6.0])
+
+
+def pair_state(r, direction=(1.0, 2.0, -0.5), v_rel=(0.0, 0.0, 0.0)):
+    e = np.asarray(direction) / np.linalg.norm(direction)
+    p0 = np.array([3.0, 3.0, 3.0])
+    pos = np.array([p0 + 0.5 * r * e, p0 - 0.5 * r * e])
+    vel = np.array([0.5 * np.asarray(v_rel), -0.5 * np.asarray(v_rel)])
+    return State(pos=pos, vel=vel, species=np.zeros(2, np.int64), tag=np.array([3, 11])), e
+
+
+def forces(fluid, st, thermo=None, seed=5):
+    ff = ForceField(fluid, BOX, [True] * 3, seed)
+    nl = NeighbourList(BOX, [True] * 3, fluid.r_c, 0.3)
+    nl.build(st.pos)
+    ff.compute(st, nl, thermo=thermo)
+    return st.force
+
+
+def warren(r, rd):
+    return 15 / (2 * math.pi * rd ** 3) * (1 - r / rd) ** 2 if r < rd else 0.0
+
+
+def lucy(r, rd):
+    return 105 / (16 * math.pi * rd ** 3) * (1 + 3 * r / rd) * (1 - r / rd) ** 3 if r < rd else 0.0
+
+
+@pytest.mark.parametrize("r", [0.2, 0.5, 0.74, 0.9, 0.999])
+def test_conservative_A_term(r):
+    st, e = pair_state(r)
+    f = forces(Fluid(A=np.array([[-40.0]]), B=0.0, gamma=0.0), st)
+    expected = -40.0 * (1 - r) * e
+    np.testing.assert_allclose(f[0], expected, rtol=1e-13, atol=1e-13)
+    np.testing.assert_allclose(f[1], -expected, rtol=1e-13, atol=1e-13)
+
+
+@pytest.mark.parametrize("kernel,w", [("warren", warren), ("lucy", lucy)])
+@pytest.mark.parametrize("r", [0.1, 0.4, 0.7, 0.8])
+def test_many_body_term(kernel, w, r):
+    rd = 0.75
+    st, e = pair_state(r)
+    f = forces(Fluid(A=np.array([[-40.0]]), B=25.0, r_d=rd, gamma=0.0, kernel=kernel), st)
+    rho = w(r, rd)  # each particle sees only the other one: no self term
+    np.testing.assert_allclose(st.rho, [rho, rho], rtol=1e-13)
+    wd = max(0.0, 1 - r / rd)
+    expected = (-40.0 * (1 - r) + 25.0 * 2 * rho * wd) * e
+    np.testing.assert_allclose(f[0], expected, rtol=1e-12, atol=1e-12)
+
+
+@pytest.mark.parametrize("kernel", ["warren", "lucy"])
+def test_density_kernels_are_normalised(kernel):
+    """A uniform lattice at density rho gives rho_bar ~ rho (the kernel integrates to 1)."""
+    n = 30
+    a = 6.0 / n
+    g = (np.arange(n) + 0.5) * a
+    pos = np.array(np.meshgrid(g, g, g, indexing="ij")).reshape(3, -1).T.copy()
+    nl = NeighbourList(BOX, [True] * 3, 1.0, 0.1)
+    nl.build(pos)
+    rho = np.empty(pos.shape[0])
+    kernels.local_density(pos, nl.start, nl.index, BOX, 1 / BOX, 0.75, kernels.KERNELS[kernel], rho)
+    # the lattice has no self term: add W(0) to compare with the continuum integral
+    w0 = warren(0, 0.75) if kernel == "warren" else lucy(0, 0.75)
+    np.testing.assert_allclose(rho + w0, 1 / a ** 3, rtol=0.02)
+
+
+@pytest.mark.parametrize("r", [0.3, 0.8])
+def test_dissipative_term(r):
+    v_rel = np.array([0.7, -1.1, 0.4])
+    st, e = pair_state(r, v_rel=v_rel)
+    gamma = 4.5
+    f = forces(Fluid(A=np.array([[0.0]]), B=0.0, gamma=gamma), st, thermo=np.array([gamma, 0.0, 10.0]))
+    expected = -gamma * (1 - r) ** 2 * (e @ v_rel) * e
+    np.testing.assert_allclose(f[0], expected, rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(f[1], -expected, rtol=1e-12, atol=1e-14)
+
+
+def test_random_term_uses_the_pair_key():
+    r, dt, sigma, seed = 0.6, 0.01, 3.0, 5
+    st, e = pair_state(r)
+    st.step = 17
+    f = forces(Fluid(A=np.array([[0.0]]), B=0.0, gamma=4.5), st, thermo=np.array([0.0, sigma, 1 / math.sqrt(dt)]),
+               seed=seed)
+    xi = pair_xi(seed_key(seed), 17, 3, 11)
+    assert xi == pair_xi(seed_key(seed), 17, 11, 3)
+    assert xi != pair_xi(seed_key(seed), 18, 3, 11)
+    np.testing.assert_allclose(f[0], sigma * (1 - r) * xi / math.sqrt(dt) * e, rtol=1e-12)
+
+
+def test_pair_random_numbers_have_unit_variance():
+    key = seed_key(9)
+    x = np.array([pair_xi(key, s, i, i + 1 + s % 7) for s in range(200) for i in range(250)])
+    # 50,000 draws: the mean's standard error is 0.0045, the variance's 0.0057 (uniform)
+    assert abs(x.mean()) < 0.02
+    assert abs(x.var() - 1.0) < 0.03
+    assert abs(x).max() <= math.sqrt(3)
+
+
+@pytest.mark.parametrize("thermostat", [False, True])
+def test_newton_third_law_many_particles(thermostat):
+    rng = np.random.default_rng(3)
+    n = 1300
+    pos = rng.random((n, 3)) * BOX
+    st = State(pos=pos, vel=rng.normal(size=(n, 3)), species=np.zeros(n, np.int64), tag=np.arange(n))
+    fluid = Fluid(A=np.array([[-40.0]]))
+    thermo = np.array([4.5, 3.0, 10.0]) if thermostat else None
+    f = forces(fluid, st, thermo=thermo)
+    scale = np.abs(f).max()
+    assert scale > 10
+    np.testing.assert_allclose(f.sum(axis=0), 0.0, atol=1e-10 * scale * n)
+
+
+def test_shardlow_sweep_conserves_momentum_and_is_order_fixed():
+    rng = np.random.default_rng(4)
+    n = 1300
+    pos = rng.random((n, 3)) * BOX
+    vel = rng.normal(size=(n, 3))
+    nl = NeighbourList(BOX, [True] * 3, 1.0, 0.3)
+    nl.build(pos)
+    tag = np.arange(n)
+    v1 = vel.copy()
+    kernels.ou_sweep(pos, v1, tag, nl.start, nl.index, BOX, 1 / BOX, True, 1.0, 4.5, 1.0, 0.01, seed_key(1), 0)
+    assert np.abs(v1 - vel).max() > 1e-3
+    np.testing.assert_allclose(v1.sum(axis=0), vel.sum(axis=0), atol=1e-11)

@@ -1,0 +1,96 @@
+"""Bad scenes give one-line errors naming the key; the key reference is complete."""
+
+from pathlib import Path
+
+import pytest
+
+from dpdbridge import cli, scene as scenes
+
+ROOT = Path(__file__).resolve().parents[1]
+GOOD = """
+[box]
+size = [5.0, 5.0, 5.0]
+[run]
+steps = 10
+"""
+
+BAD = [
+    ("[box\nsize = 1", "invalid TOML"),
+    (GOOD + "[fluid]\ncolour = 1\n", "fluid.colour: unknown key"),
+    (GOOD + "[physics]\nx = 1\n", "[physics]: unknown section"),
+    ("[box]\nsize = [5.0, 5.0, 5.0]\n", "run.steps: required key is missing"),
+    (GOOD.replace("steps = 10", "steps = 'ten'"), "run.steps: expected an integer"),
+    (GOOD.replace("steps = 10", "steps = 0"), "run.steps: must be > 0"),
+    (GOOD + "[fluid]\nr_c = -1.0\n", "fluid.r_c: must be > 0"),
+    (GOOD + "[fluid]\ngamma = -1.0\n", "fluid.gamma: must be >= 0"),
+    (GOOD + "[fluid]\ndensity_kernel = 'gauss'\n", "fluid.density_kernel: 'gauss' is not one of"),
+    (GOOD.replace("[5.0, 5.0, 5.0]", "[5.0, 3.0, 5.0]"), "box.size: Ly = 3 is too small for the cutoff"),
+    (GOOD.replace("[5.0, 5.0, 5.0]", "[5.0, 5.0]"), "box.size: expected 3 values"),
+    (GOOD + "[fluid]\nspecies = ['a', 'b']\nA = {'a-a' = -40.0, 'b-b' = -40.0, 'a-b' = -30.0}\n"
+            "B = {'a-a' = 25.0, 'b-b' = 25.0, 'a-b' = 20.0}\n", "fluid.B: must be the same for every species pair"),
+    (GOOD + "[fluid]\nspecies = ['a', 'b']\nA = -40.0\nr_d = {'a-a' = 0.75, 'b-b' = 0.7, 'a-b' = 0.75}\n",
+     "pair 'b-b' has 0.7"),
+    (GOOD + "[fluid]\nspecies = ['a', 'b']\nA = {'a-a' = -40.0}\n", "fluid.A: missing pair(s) a-b, b-b"),
+    (GOOD + "[fluid]\nr_d = 1.5\n", "fluid.r_d: must be <= fluid.r_c"),
+    (GOOD + "[geometry]\nkind = 'slab'\n", "geometry.thickness: required"),
+    (GOOD + "[output]\nobservables = ['temperature', 'entropy']\n", "'entropy' is not one of"),
+]
+
+
+@pytest.mark.parametrize("text,message", BAD)
+def test_bad_scene_gives_one_line_naming_the_key(tmp_path, capsys, text, message):
+    p = tmp_path / "bad.toml"
+    p.write_text(text)
+    assert cli.main(["check", str(p)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("dpdbridge: error:")
+    assert message in err
+    assert "Traceback" not in err
+
+
+def test_set_overrides_and_bad_set(tmp_path, capsys):
+    p = tmp_path / "s.toml"
+    p.write_text(GOOD)
+    s = scenes.parse(GOOD, overrides=["run.dt=0.005", "fluid.density_kernel=lucy"])
+    assert s["run"]["dt"] == 0.005 and s["fluid"]["density_kernel"] == "lucy"
+    assert cli.main(["check", str(p), "--set", "run.dt"]) == 2
+    assert "expected KEY=VALUE" in capsys.readouterr().err
+
+
+def test_run_refuses_to_overwrite_and_names_missing_folders(tmp_path, capsys):
+    p = tmp_path / "s.toml"
+    p.write_text(GOOD)
+    out = tmp_path / "r.h5"
+    out.write_text("keep me")
+    assert cli.main(["run", str(p), "-o", str(out), "--quiet"]) == 2
+    assert "--force" in capsys.readouterr().err
+    assert out.read_text() == "keep me"
+    assert cli.main(["run", str(p), "-o", str(tmp_path / "nope" / "r.h5"), "--quiet"]) == 2
+    assert "does not exist" in capsys.readouterr().err
+
+
+def test_analyze_rejects_files_that_are_not_runs(tmp_path, capsys):
+    junk = tmp_path / "junk.h5"
+    junk.write_bytes(b"\x89HDF\r\n\x1a\n" + b"garbage" * 10)
+    assert cli.main(["analyze", str(junk)]) == 2
+    assert "not a readable HDF5 file" in capsys.readouterr().err
+    import h5py
+    with h5py.File(tmp_path / "other.h5", "w") as f:
+        f["x"] = 1
+    assert cli.main(["analyze", str(tmp_path / "other.h5")]) == 2
+    assert "not a dpdbridge output" in capsys.readouterr().err
+
+
+def test_resolved_scene_round_trips_through_its_text():
+    s = scenes.parse(GOOD, overrides=["fluid.gravity=[0.0, 0.0, -0.5]"])
+    assert scenes.parse(scenes.dumps(s)) == s
+
+
+def test_every_key_is_documented_in_inputs_readme():
+    text = (ROOT / "inputs" / "README.md").read_text()
+    assert scenes.reference_markdown() in text, "inputs/README.md is stale: regenerate its key reference"
+
+
+@pytest.mark.parametrize("name", ["bulk.toml", "slab.toml"])
+def test_shipped_scenes_are_valid(name):
+    scenes.parse((ROOT / "inputs" / name).read_text())
