@@ -79,7 +79,7 @@ class ForceField:
         self.fluid = fluid
         self.box = np.asarray(box, dtype=np.float64)
         self.periodic = np.asarray(periodic, dtype=np.bool_)
-        self.inv_box = np.where(self.periodic, 1.0 / self.box, 0.0)
+        self.half = np.where(self.periodic, 0.5 * self.box, np.inf)
         self.A = np.ascontiguousarray(fluid.A, dtype=np.float64)
         self.key = seed_key(seed)
         self.kernel_id = kernels.KERNELS[fluid.kernel]
@@ -102,14 +102,14 @@ class ForceField:
         if f.many_body:
             if st.rho is None or st.rho.shape[0] != st.n:
                 st.rho = np.empty(st.n)
-            kernels.local_density(st.pos, nl.start, nl.index, self.box, self.inv_box,
+            kernels.local_density(st.pos, nl.count, nl.index, self.box, self.half,
                                   f.r_d, self.kernel_id, st.rho)
             rho = st.rho
         if st.force is None or st.force.shape != st.pos.shape:
             st.force = np.empty_like(st.pos)
         vel = st.vel if vel_dissipative is None else vel_dissipative
-        kernels.pair_forces(st.pos, vel, st.species, st.tag, nl.start, nl.index, self.box,
-                            self.inv_box, self.A, f.r_c, rho, f.B, f.r_d, thermo, self.key,
+        kernels.pair_forces(st.pos, vel, st.species, st.tag, nl.count, nl.index, self.box,
+                            self.half, self.A, f.r_c, rho, f.B, f.r_d, thermo, self.key,
                             st.step, st.force, virial)
         if self.gravity is not None:
             st.force += self.gravity
@@ -120,10 +120,10 @@ class ForceField:
         rho = None
         if f.many_body:
             rho = np.empty(st.n)
-            kernels.local_density(st.pos, nl.start, nl.index, self.box, self.inv_box,
+            kernels.local_density(st.pos, nl.count, nl.index, self.box, self.half,
                                   f.r_d, self.kernel_id, rho)
-        u = kernels.potential_energy(st.pos, st.species, nl.start, nl.index, self.box,
-                                     self.inv_box, self.A, f.r_c, rho, f.B, f.r_d)
+        u = kernels.potential_energy(st.pos, st.species, nl.count, nl.index, self.box,
+                                     self.half, self.A, f.r_c, rho, f.B, f.r_d)
         if self.gravity is not None:
             u -= float(np.sum(st.pos @ self.gravity))
         return u

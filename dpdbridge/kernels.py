@@ -24,8 +24,8 @@ argument that is ``None`` at compile time, so a scene without the many-body term
 thermostat or a virial request gets a kernel in which that code does not exist.
 
 Arrays: pos, vel, force [n, 3] float64; species [n] int64; tag [n] int64 (permanent
-particle ids that key the random numbers); start [n+1], index [m] the CSR neighbour list;
-box [3] lengths; inv_box [3] 1/L along periodic axes and 0 along the others.
+particle ids that key the random numbers); count [n], index [n, cap] the neighbour list (row i: index[i, :count[i]]);
+box [3] lengths; half [3] L/2 along periodic axes and inf along the others.
 """
 
 import math
@@ -35,24 +35,34 @@ from numba import njit, prange
 
 from .rng import pair_xi
 
+# Floating-point reassociation lets LLVM vectorise the neighbour loops (2-3x faster);
+# no-NaN/no-inf assumptions are left out so that a blow-up still shows as NaN.
+FASTMATH = {"nsz", "arcp", "contract", "reassoc"}
+
 WARREN = 0
 LUCY = 1
 KERNELS = {"warren": WARREN, "lucy": LUCY}
 
 
 @njit(cache=True, inline="always")
-def _separation(pos, i, j, box, inv_box):
-    dx = pos[i, 0] - pos[j, 0]
-    dy = pos[i, 1] - pos[j, 1]
-    dz = pos[i, 2] - pos[j, 2]
-    dx -= box[0] * np.rint(dx * inv_box[0])
-    dy -= box[1] * np.rint(dy * inv_box[1])
-    dz -= box[2] * np.rint(dz * inv_box[2])
-    return dx, dy, dz
+def _image(d, L, h):
+    """Minimum image of a separation |d| < 1.5 L; h = L/2, or inf along open axes."""
+    if d > h:
+        return d - L
+    if d < -h:
+        return d + L
+    return d
 
 
-@njit(cache=True, parallel=True)
-def local_density(pos, start, index, box, inv_box, r_d, kernel, rho):
+@njit(cache=True, inline="always")
+def _separation(pos, i, j, box, half):
+    return (_image(pos[i, 0] - pos[j, 0], box[0], half[0]),
+            _image(pos[i, 1] - pos[j, 1], box[1], half[1]),
+            _image(pos[i, 2] - pos[j, 2], box[2], half[2]))
+
+
+@njit(cache=True, parallel=True, fastmath=FASTMATH)
+def local_density(pos, count, index, box, half, r_d, kernel, rho):
     """rho[i] = sum_j W(|r_ij|), the many-body density pass.  Writes into rho [n]."""
     n = pos.shape[0]
     rd2 = r_d * r_d
@@ -63,9 +73,9 @@ def local_density(pos, start, index, box, inv_box, r_d, kernel, rho):
         norm = 105.0 / (16.0 * math.pi * r_d ** 3)
     for i in prange(n):
         s = 0.0
-        for k in range(start[i], start[i + 1]):
-            j = index[k]
-            dx, dy, dz = _separation(pos, i, j, box, inv_box)
+        for k in range(count[i]):
+            j = index[i, k]
+            dx, dy, dz = _separation(pos, i, j, box, half)
             r2 = dx * dx + dy * dy + dz * dz
             if r2 < rd2:
                 q = 1.0 - math.sqrt(r2) * inv_rd
@@ -76,8 +86,8 @@ def local_density(pos, start, index, box, inv_box, r_d, kernel, rho):
         rho[i] = norm * s
 
 
-@njit(cache=True, parallel=True)
-def pair_forces(pos, vel, species, tag, start, index, box, inv_box, A, r_c,
+@njit(cache=True, parallel=True, fastmath=FASTMATH)
+def pair_forces(pos, vel, species, tag, count, index, box, half, A, r_c,
                 rho, B, r_d, thermo, key, step, force, virial):
     """Pair forces of the MDPD model, written into force [n, 3].
 
@@ -103,9 +113,9 @@ def pair_forces(pos, vel, species, tag, start, index, box, inv_box, A, r_c,
         wxy = 0.0
         wxz = 0.0
         wyz = 0.0
-        for k in range(start[i], start[i + 1]):
-            j = index[k]
-            dx, dy, dz = _separation(pos, i, j, box, inv_box)
+        for k in range(count[i]):
+            j = index[i, k]
+            dx, dy, dz = _separation(pos, i, j, box, half)
             r2 = dx * dx + dy * dy + dz * dz
             if r2 >= rc2:
                 continue
@@ -145,8 +155,8 @@ def pair_forces(pos, vel, species, tag, start, index, box, inv_box, A, r_c,
             virial[i, 5] = 0.5 * wyz
 
 
-@njit(cache=True, parallel=True)
-def potential_energy(pos, species, start, index, box, inv_box, A, r_c, rho, B, r_d):
+@njit(cache=True, parallel=True, fastmath=FASTMATH)
+def potential_energy(pos, species, count, index, box, half, A, r_c, rho, B, r_d):
     """U = sum_pairs A r_c w_c^2 / 2 + sum_i (pi B r_d^4 / 30) rho_i^2 (Warren kernel).
 
     rho is None for plain DPD.  Each pair is seen from both sides, hence the 1/4.
@@ -158,9 +168,9 @@ def potential_energy(pos, species, start, index, box, inv_box, A, r_c, rho, B, r
     for i in prange(n):
         si = species[i]
         s = 0.0
-        for k in range(start[i], start[i + 1]):
-            j = index[k]
-            dx, dy, dz = _separation(pos, i, j, box, inv_box)
+        for k in range(count[i]):
+            j = index[i, k]
+            dx, dy, dz = _separation(pos, i, j, box, half)
             r2 = dx * dx + dy * dy + dz * dz
             if r2 < rc2:
                 wc = 1.0 - math.sqrt(r2) * inv_rc
@@ -192,8 +202,8 @@ def _slab_members(pos, box, nslab):
     return slab, start, members
 
 
-@njit(cache=True, parallel=True)
-def _ou_sweep_colour(tasks, pos, vel, tag, start, index, box, inv_box, r_c, gamma, kT, dt,
+@njit(cache=True, parallel=True, fastmath=FASTMATH)
+def _ou_sweep_colour(tasks, pos, vel, tag, count, index, box, half, r_c, gamma, kT, dt,
                      key, step, slab, slab_start, members, nslab, periodic_x, virial):
     rc2 = r_c * r_c
     inv_rc = 1.0 / r_c
@@ -204,12 +214,12 @@ def _ou_sweep_colour(tasks, pos, vel, tag, start, index, box, inv_box, r_c, gamm
             nxt = 0 if periodic_x else -1
         for m in range(slab_start[s], slab_start[s + 1]):
             i = members[m]
-            for k in range(start[i], start[i + 1]):
-                j = index[k]
+            for k in range(count[i]):
+                j = index[i, k]
                 sj = slab[j]
                 if not ((sj == s and j > i) or sj == nxt):
                     continue
-                dx, dy, dz = _separation(pos, i, j, box, inv_box)
+                dx, dy, dz = _separation(pos, i, j, box, half)
                 r2 = dx * dx + dy * dy + dz * dz
                 if r2 >= rc2:
                     continue
@@ -267,7 +277,7 @@ def slab_colours(nslab, periodic_x):
     return [s[0::2], s[1::2]]
 
 
-def ou_sweep(pos, vel, tag, start, index, box, inv_box, periodic_x, r_c, gamma, kT, dt,
+def ou_sweep(pos, vel, tag, count, index, box, half, periodic_x, r_c, gamma, kT, dt,
              key, step, virial=None):
     """One Shardlow sweep: every pair's dissipative+random update over dt, in turn.
 
@@ -280,5 +290,5 @@ def ou_sweep(pos, vel, tag, start, index, box, inv_box, periodic_x, r_c, gamma, 
     nslab = int(box[0] // r_c)
     slab, slab_start, members = _slab_members(pos, box, nslab)
     for tasks in slab_colours(nslab, periodic_x):
-        _ou_sweep_colour(tasks, pos, vel, tag, start, index, box, inv_box, r_c, gamma, kT, dt,
+        _ou_sweep_colour(tasks, pos, vel, tag, count, index, box, half, r_c, gamma, kT, dt,
                          key, step, slab, slab_start, members, nslab, periodic_x, virial)

@@ -1,11 +1,12 @@
 """Verlet neighbour lists with a skin, built from a cell list.
 
-The list is *full* (each pair appears in the rows of both particles) and stored in CSR
-form: the neighbours of particle i are ``index[start[i]:start[i+1]]``, sorted by
-particle index.  Full rows let every force kernel run in parallel over particles with no
-two threads writing the same particle; sorted rows make every per-particle sum run in an
-order that depends neither on the thread count nor on the step at which the list was
-built, so runs are bit-for-bit reproducible and resumable.
+The list is *full* (each pair appears in the rows of both particles): the neighbours of
+particle i are ``index[i, :count[i]]``, sorted by particle index.  Full rows let every
+force kernel run in parallel over particles with no two threads writing the same
+particle, and each row is summed by one thread in a fixed order, so a run does not
+depend on the thread count.  The vectorised sums do depend on a row's contents (skin
+pairs included), so a resumed run rebuilds its list from the positions of the last build
+(stored with each checkpoint) rather than from the current ones.
 
 Cost is linear in N: one counting sort into cells, then a scan of the 27 neighbouring
 cells of each particle.  The list is rebuilt when some particle has moved by more than
@@ -15,6 +16,8 @@ the cutoff is always in it.
 
 import numpy as np
 from numba import njit, prange
+
+from .kernels import FASTMATH
 
 
 @njit(cache=True)
@@ -65,44 +68,80 @@ def _neighbour_cell(c0, d, ncell, periodic):
     return c
 
 
-@njit(cache=True, parallel=True)
-def _scan(pos, box, inv_box, periodic, cc, ncell, cell_start, members, rlist2, start, index, fill):
-    """Count (fill=False) or write (fill=True) each particle's neighbours within rlist."""
+@njit(cache=True)
+def _stencils(ncell, periodic):
+    """For each cell, its 27 neighbour cells in increasing index order (-1: none)."""
+    nc = ncell[0] * ncell[1] * ncell[2]
+    st = np.full((nc, 27), -1, dtype=np.int64)
+    for cx0 in range(ncell[0]):
+        for cy0 in range(ncell[1]):
+            for cz0 in range(ncell[2]):
+                c0 = (cx0 * ncell[1] + cy0) * ncell[2] + cz0
+                k = 0
+                for dx in range(-1, 2):
+                    cx = _neighbour_cell(cx0, dx, ncell[0], periodic[0])
+                    for dy in range(-1, 2):
+                        cy = _neighbour_cell(cy0, dy, ncell[1], periodic[1])
+                        for dz in range(-1, 2):
+                            cz = _neighbour_cell(cz0, dz, ncell[2], periodic[2])
+                            if cx >= 0 and cy >= 0 and cz >= 0:
+                                st[c0, k] = (cx * ncell[1] + cy) * ncell[2] + cz
+                                k += 1
+                st[c0, :k].sort()
+    return st
+
+
+@njit(cache=True, parallel=True, fastmath=FASTMATH)
+def _scan(pos, box, half, cell_of, stencil, cell_start, members, rlist2, count, index):
+    """Write each particle's neighbours within rlist into its row of index [n, cap],
+    sorted by particle index; count[i] is the row length (> cap: the row overflowed)."""
     n = pos.shape[0]
+    cap = index.shape[1]
+    # positions in cell order, so that the scan of a cell reads memory in sequence
+    spos = np.empty((n, 3))
+    for m in prange(n):
+        j = members[m]
+        spos[m, 0] = pos[j, 0]
+        spos[m, 1] = pos[j, 1]
+        spos[m, 2] = pos[j, 2]
     for i in prange(n):
+        xi = pos[i, 0]
+        yi = pos[i, 1]
+        zi = pos[i, 2]
         k = 0
-        if fill:
-            k = start[i]
-        for dx in range(-1, 2):
-            cx = _neighbour_cell(cc[i, 0], dx, ncell[0], periodic[0])
-            if cx < 0:
+        for s in range(27):
+            c = stencil[cell_of[i], s]
+            if c < 0:
                 continue
-            for dy in range(-1, 2):
-                cy = _neighbour_cell(cc[i, 1], dy, ncell[1], periodic[1])
-                if cy < 0:
-                    continue
-                for dz in range(-1, 2):
-                    cz = _neighbour_cell(cc[i, 2], dz, ncell[2], periodic[2])
-                    if cz < 0:
-                        continue
-                    c = (cx * ncell[1] + cy) * ncell[2] + cz
-                    for m in range(cell_start[c], cell_start[c + 1]):
-                        j = members[m]
-                        if j == i:
-                            continue
-                        r2 = 0.0
-                        for d in range(3):
-                            x = pos[i, d] - pos[j, d]
-                            x -= box[d] * np.rint(x * inv_box[d])
-                            r2 += x * x
-                        if r2 < rlist2:
-                            if fill:
-                                index[k] = j
-                            k += 1
-        if fill:
-            index[start[i]:k].sort()
-        else:
-            start[i + 1] = k
+            for m in range(cell_start[c], cell_start[c + 1]):
+                dx = xi - spos[m, 0]
+                dy = yi - spos[m, 1]
+                dz = zi - spos[m, 2]
+                if dx > half[0]:
+                    dx -= box[0]
+                elif dx < -half[0]:
+                    dx += box[0]
+                if dy > half[1]:
+                    dy -= box[1]
+                elif dy < -half[1]:
+                    dy += box[1]
+                if dz > half[2]:
+                    dz -= box[2]
+                elif dz < -half[2]:
+                    dz += box[2]
+                if dx * dx + dy * dy + dz * dz < rlist2:
+                    j = members[m]
+                    if j != i:
+                        if k < cap:
+                            # insertion keeps the row sorted; rows come out nearly sorted
+                            # when particles are stored in cell order, so this is cheap
+                            p = k
+                            while p > 0 and index[i, p - 1] > j:
+                                index[i, p] = index[i, p - 1]
+                                p -= 1
+                            index[i, p] = j
+                        k += 1
+        count[i] = k
 
 
 @njit(cache=True)
@@ -134,7 +173,10 @@ def cell_grid(box, rlist, periodic):
 
 
 class NeighbourList:
-    """Full, index-sorted CSR Verlet list of the pairs closer than r_c + skin.
+    """Full, index-sorted Verlet list of the pairs closer than r_c + skin.
+
+    Row i holds the neighbours of particle i: ``index[i, :count[i]]``, in increasing
+    particle index.  Rows have a fixed capacity, grown when a build overflows it.
 
     Parameters
     ----------
@@ -147,31 +189,40 @@ class NeighbourList:
     def __init__(self, box, periodic, r_cut, skin):
         self.box = np.asarray(box, dtype=np.float64)
         self.periodic = np.asarray(periodic, dtype=np.bool_)
+        self.half = np.where(self.periodic, 0.5 * self.box, np.inf)
         self.inv_box = np.where(self.periodic, 1.0 / self.box, 0.0)
         self.r_list = float(r_cut + skin)
         self.half_skin2 = (0.5 * skin) ** 2
         self.ncell = cell_grid(self.box, self.r_list, self.periodic)
-        self.start = None
+        self.stencil = _stencils(self.ncell, self.periodic)
+        self.count = None
         self.index = None
         self.ref = None
         self.builds = 0
 
     def build(self, pos):
+        n = pos.shape[0]
         cc = _cell_coords(pos, self.box, self.ncell)
         cell_start, members = _bin_cells(cc, self.ncell)
-        n = pos.shape[0]
-        start = np.zeros(n + 1, dtype=np.int64)
-        dummy = np.empty(0, dtype=np.int32)
-        rl2 = self.r_list ** 2
-        _scan(pos, self.box, self.inv_box, self.periodic, cc, self.ncell, cell_start, members,
-              rl2, start, dummy, False)
-        start = np.cumsum(start)
-        index = np.empty(start[-1], dtype=np.int32)
-        _scan(pos, self.box, self.inv_box, self.periodic, cc, self.ncell, cell_start, members,
-              rl2, start, index, True)
-        self.start, self.index = start, index
-        self.ref = pos.copy()
+        cell_of = (cc[:, 0] * self.ncell[1] + cc[:, 1]) * self.ncell[2] + cc[:, 2]
+        if self.index is None or self.index.shape[0] != n:
+            # room for twice the mean number of neighbours of a uniform liquid
+            mean = n / np.prod(self.box) * 4.0 / 3.0 * np.pi * self.r_list ** 3
+            self.index = np.empty((n, max(16, int(2 * mean) + 8)), dtype=np.int32)
+            self.count = np.empty(n, dtype=np.int64)
+        while True:
+            _scan(pos, self.box, self.half, cell_of, self.stencil, cell_start, members, self.r_list ** 2,
+                  self.count, self.index)
+            worst = int(self.count.max()) if n else 0
+            if worst <= self.index.shape[1]:
+                break
+            self.index = np.empty((n, worst + worst // 4 + 8), dtype=np.int32)
+        self.ref = np.array(pos, copy=True)
         self.builds += 1
+
+    def pairs(self):
+        """Number of stored (directed) neighbour entries."""
+        return int(self.count.sum())
 
     def update(self, pos):
         """Rebuild if any particle has moved more than skin/2 since the last build."""

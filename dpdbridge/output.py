@@ -5,7 +5,7 @@
                                 seed, integrator, rng_counter (last step written)
     /observables/<name>/{step,time,value}   flat names, appended block by block
     /particles/all/box          edges, boundary
-    /particles/all/{position,velocity,force}/{step,time,value}   one frame per checkpoint
+    /particles/all/{position,velocity,force,list_reference}/{step,time,value}   one frame per checkpoint
     /particles/all/{species,tag}
 
 All datasets are created before the run starts and the file is then written in SWMR
@@ -23,7 +23,10 @@ import numpy as np
 
 from . import __version__
 
-_FRAME_ELEMENTS = ("position", "velocity", "force")
+# list_reference: the positions at which the neighbour list was last built.  The pair
+# sums are vectorised, so their rounding depends on the list's contents; a resumed run
+# rebuilds its list from these positions to continue bit for bit.
+_FRAME_ELEMENTS = ("position", "velocity", "force", "list_reference")
 
 
 class OutputError(RuntimeError):
@@ -107,7 +110,7 @@ class RunFile:
             steps.append(step)
             vals.append(v)
 
-    def checkpoint(self, st):
+    def checkpoint(self, st, list_reference):
         """Append buffered samples and a frame of the state; flush."""
         for o in self.observables:
             steps, vals = self.buffer[o.name]
@@ -118,7 +121,7 @@ class RunFile:
                 _append(g["step"], np.asarray(steps, dtype=np.int64))
             self.buffer[o.name] = ([], [])
         allp = self.h5["particles/all"]
-        for name, arr in zip(_FRAME_ELEMENTS, (st.pos, st.vel, st.force)):
+        for name, arr in zip(_FRAME_ELEMENTS, (st.pos, st.vel, st.force, list_reference)):
             _append(allp[name]["value"], arr[None])
         for name in _FRAME_ELEMENTS:
             _append(allp[name]["time"], [st.step * self.dt])
@@ -150,14 +153,14 @@ def open_run(path):
 
 
 def read_last_frame(h5):
-    """(step, position, velocity, force, species, tag) of the last valid checkpoint."""
+    """(step, position, velocity, force, species, tag, list_reference) of the last valid checkpoint."""
     k = valid_frames(h5) - 1
     if k < 0:
         raise OutputError(f"{h5.filename}: holds no checkpoint to resume from")
     allp = h5["particles/all"]
     step = int(allp["position"]["step"][k])
     return (step, allp["position"]["value"][k], allp["velocity"]["value"][k], allp["force"]["value"][k],
-            allp["species"][:], allp["tag"][:])
+            allp["species"][:], allp["tag"][:], allp["list_reference"]["value"][k])
 
 
 def read_observable(h5, name):

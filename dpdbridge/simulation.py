@@ -38,7 +38,7 @@ class Simulation:
     >>> sim.advance(100)
     """
 
-    def __init__(self, scene, state=None):
+    def __init__(self, scene, state=None, list_reference=None):
         self.scene = scene
         self.fluid = fluid_from_scene(scene)
         run = scene["run"]
@@ -57,6 +57,8 @@ class Simulation:
             self.integrator.initial_forces(state, self.neighbours)
         else:
             self.state = state
+            if list_reference is not None:
+                self.neighbours.build(list_reference)
             self.neighbours.update(state.pos)
 
     def effects(self):
@@ -103,10 +105,10 @@ def run(scene, path, total_steps, resume=False, quiet=False, log=print):
     threads = set_threads(scene["run"]["threads"])
     if resume:
         with output.open_run(path) as h5:
-            step, pos, vel, force, species, tag = output.read_last_frame(h5)
+            step, pos, vel, force, species, tag, ref = output.read_last_frame(h5)
         state = State(pos=np.ascontiguousarray(pos), vel=np.ascontiguousarray(vel), species=species, tag=tag,
                       force=np.ascontiguousarray(force), step=step)
-        sim = Simulation(scene, state)
+        sim = Simulation(scene, state, list_reference=ref)
         out = output.RunFile.reopen(path, sim.observables, scene["run"]["dt"], step)
         log(f"resuming {path} at step {step} of {total_steps}")
     else:
@@ -115,7 +117,7 @@ def run(scene, path, total_steps, resume=False, quiet=False, log=print):
         out = output.RunFile.create(path, scenes.dumps(scene), sim.effects(), scene["run"]["seed"],
                                     scene["run"]["integrator"], sim.state.n, sim.box, sim.observables, shapes,
                                     sim.state.species, sim.state.tag, scene["run"]["dt"], sim.fluid.species)
-        out.checkpoint(sim.state)
+        out.checkpoint(sim.state, sim.neighbours.ref)
     st = sim.state
     log(f"{st.n} particles, box {' x '.join(f'{x:g}' for x in sim.box)}, dt {scene['run']['dt']:g}, "
         f"{threads} thread(s); effects:")
@@ -135,10 +137,10 @@ def run(scene, path, total_steps, resume=False, quiet=False, log=print):
                 if not (np.isfinite(st.pos).all() and np.isfinite(st.vel).all()):
                     raise RunError(f"non-finite positions or velocities by step {st.step}: the run is unstable; "
                                    f"reduce run.dt (now {scene['run']['dt']:g})")
-                out.checkpoint(st)
+                out.checkpoint(st, sim.neighbours.ref)
             bar.update(1)
         if flag["stop"]:
-            out.checkpoint(st)
+            out.checkpoint(st, sim.neighbours.ref)
             log(f"interrupted at step {st.step}: checkpoint written; continue with --resume {path}")
     finally:
         bar.close()

@@ -12,7 +12,7 @@ from conftest import make_scene
 
 def final_state(path):
     with output.open_run(path) as h5:
-        return output.read_last_frame(h5)
+        return output.read_last_frame(h5)[:6]
 
 
 @pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="needs 2 threads")

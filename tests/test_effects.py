@@ -59,7 +59,7 @@ def test_kernel_without_thermostat_contains_no_random_number_generator():
     st, nl, ff = sim.state, sim.neighbours, sim.forcefield
     rho = np.ones(st.n)
     out = np.empty_like(st.pos)
-    common = (st.pos, st.vel, st.species, st.tag, nl.start, nl.index, ff.box, ff.inv_box, ff.A, 1.0, rho, 25.0,
+    common = (st.pos, st.vel, st.species, st.tag, nl.count, nl.index, ff.box, ff.half, ff.A, 1.0, rho, 25.0,
               0.75)
     mixer = str(int(_M1) - 2 ** 64)  # the SplitMix64 multiplier as LLVM prints it (signed)
     without = _llvm_of_fresh_compile(kernels.pair_forces.py_func, *common, None, ff.key, 0, out, None)

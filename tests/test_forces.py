@@ -69,7 +69,7 @@ def test_density_kernels_are_normalised(kernel):
     nl = NeighbourList(BOX, [True] * 3, 1.0, 0.1)
     nl.build(pos)
     rho = np.empty(pos.shape[0])
-    kernels.local_density(pos, nl.start, nl.index, BOX, 1 / BOX, 0.75, kernels.KERNELS[kernel], rho)
+    kernels.local_density(pos, nl.count, nl.index, BOX, BOX / 2, 0.75, kernels.KERNELS[kernel], rho)
     # the lattice has no self term: add W(0) to compare with the continuum integral
     w0 = warren(0, 0.75) if kernel == "warren" else lucy(0, 0.75)
     np.testing.assert_allclose(rho + w0, 1 / a ** 3, rtol=0.02)
@@ -130,6 +130,6 @@ def test_shardlow_sweep_conserves_momentum_and_is_order_fixed():
     nl.build(pos)
     tag = np.arange(n)
     v1 = vel.copy()
-    kernels.ou_sweep(pos, v1, tag, nl.start, nl.index, BOX, 1 / BOX, True, 1.0, 4.5, 1.0, 0.01, seed_key(1), 0)
+    kernels.ou_sweep(pos, v1, tag, nl.count, nl.index, BOX, BOX / 2, True, 1.0, 4.5, 1.0, 0.01, seed_key(1), 0)
     assert np.abs(v1 - vel).max() > 1e-3
     np.testing.assert_allclose(v1.sum(axis=0), vel.sum(axis=0), atol=1e-11)
