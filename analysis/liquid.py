@@ -60,7 +60,7 @@ def analyze(path, discard=0):
     with output.open_run(path) as h5:
         scene = scenes.parse(h5["parameters"].attrs["scene"], origin=f"{path}:/parameters/scene")
         effects = json.loads(h5["parameters"].attrs["effects"])
-        n = int(h5["particles/all/species"].shape[0])
+        n = int(h5["particles/all/position/value"].shape[1])
         _, temp = _series(h5, "temperature", discard)
         psteps, ptens = _series(h5, "pressure_tensor", discard)
         _, prof = _series(h5, "density_profile_z", discard)

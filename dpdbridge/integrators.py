@@ -78,9 +78,7 @@ class Shardlow:
         ff, f, dt = self.ff, self.ff.fluid, self.dt
         if f.thermostat:
             # pairs are taken from the list valid at the current positions
-            kernels.ou_sweep(st.pos, st.vel, st.tag, nl.count, nl.index, ff.box, ff.half,
-                             bool(ff.periodic[0]), f.r_c, f.gamma, f.kT, dt, ff.key, st.step,
-                             virial)
+            kernels.ou_sweep(nl, st.pos, st.vel, st.tag, f.r_c, f.gamma, f.kT, dt, ff.key, st.step, virial)
         _kick_drift(st.pos, st.vel, st.force, dt, ff.box, ff.periodic)
         st.step += 1
         nl.update(st.pos)

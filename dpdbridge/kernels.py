@@ -181,88 +181,93 @@ def potential_energy(pos, species, count, index, box, half, A, r_c, rho, B, r_d)
     return e.sum()
 
 
-@njit(cache=True)
-def _slab_members(pos, box, nslab):
-    """Particles of each slab along x (counting sort, increasing index within a slab)."""
-    n = pos.shape[0]
-    slab = np.empty(n, dtype=np.int64)
-    start = np.zeros(nslab + 1, dtype=np.int64)
-    for i in range(n):
-        s = int(pos[i, 0] / box[0] * nslab)
-        s = min(max(s, 0), nslab - 1)
-        slab[i] = s
-        start[s + 1] += 1
-    for s in range(nslab):
-        start[s + 1] += start[s]
-    fill = start[:-1].copy()
-    members = np.empty(n, dtype=np.int64)
-    for i in range(n):
-        members[fill[slab[i]]] = i
-        fill[slab[i]] += 1
-    return slab, start, members
+@njit(cache=True, parallel=True, fastmath=FASTMATH)
+def sweep_rows(xslab, count, index, nslab, periodic_x, sweep_count, sweep_index):
+    """The pairs each particle updates in the Shardlow sweep, from the full list.
+
+    Particle i in x-slab s updates the pairs (i, j) with j in s and j > i, or j in slab
+    s + 1.  Slabs are the x-columns of the cell grid (width >= r_c + skin) at the time of
+    the list build, so a pair within r_c at any later step before the next build is in
+    the same or adjacent slabs and is updated exactly once.  A row longer than
+    sweep_index's capacity is reported by sweep_count > capacity.
+    """
+    for i in prange(count.shape[0]):
+        s = xslab[i]
+        nxt = s + 1
+        if nxt == nslab:
+            nxt = 0 if periodic_x else -1
+        k2 = 0
+        cap = sweep_index.shape[1]
+        for k in range(count[i]):
+            j = index[i, k]
+            sj = xslab[j]
+            if k2 < cap:
+                sweep_index[i, k2] = j
+            k2 += ((sj == s) & (j > i)) | (sj == nxt)
+        sweep_count[i] = k2
 
 
 @njit(cache=True, parallel=True, fastmath=FASTMATH)
-def _ou_sweep_colour(tasks, pos, vel, tag, count, index, box, half, r_c, gamma, kT, dt,
-                     key, step, slab, slab_start, members, nslab, periodic_x, virial):
+def _ou_sweep_colour(tasks, slab_start, members, pos, vel, tag, sweep_count, sweep_index, box, half, r_c,
+                     gamma, kT, dt, key, step, virial):
     rc2 = r_c * r_c
     inv_rc = 1.0 / r_c
     for t in prange(tasks.shape[0]):
         s = tasks[t]
-        nxt = s + 1
-        if nxt == nslab:
-            nxt = 0 if periodic_x else -1
         for m in range(slab_start[s], slab_start[s + 1]):
             i = members[m]
-            for k in range(count[i]):
-                j = index[i, k]
-                sj = slab[j]
-                if not ((sj == s and j > i) or sj == nxt):
-                    continue
+            # only this row changes v_i while it runs: keep it in registers
+            vix = vel[i, 0]
+            viy = vel[i, 1]
+            viz = vel[i, 2]
+            for k in range(sweep_count[i]):
+                j = sweep_index[i, k]
                 dx, dy, dz = _separation(pos, i, j, box, half)
                 r2 = dx * dx + dy * dy + dz * dz
                 if r2 >= rc2:
                     continue
                 r = math.sqrt(r2)
-                ex = dx / r
-                ey = dy / r
-                ez = dz / r
+                inv_r = 1.0 / r
+                ex = dx * inv_r
+                ey = dy * inv_r
+                ez = dz * inv_r
                 wc = 1.0 - r * inv_rc
                 # relative velocity along e is an Ornstein-Uhlenbeck process of rate
                 # 2 gamma wc^2 (unit masses) and stationary variance 2 kT: solve it exactly
-                q = (vel[i, 0] - vel[j, 0]) * ex + (vel[i, 1] - vel[j, 1]) * ey \
-                    + (vel[i, 2] - vel[j, 2]) * ez
+                q = (vix - vel[j, 0]) * ex + (viy - vel[j, 1]) * ey + (viz - vel[j, 2]) * ez
                 a = math.exp(-2.0 * gamma * wc * wc * dt)
                 xi = pair_xi(key, step, tag[i], tag[j])
-                dq = q * (a - 1.0) + math.sqrt(2.0 * kT * (1.0 - a * a)) * xi
-                h = 0.5 * dq
-                vel[i, 0] += h * ex
-                vel[i, 1] += h * ey
-                vel[i, 2] += h * ez
+                h = 0.5 * (q * (a - 1.0) + math.sqrt(2.0 * kT * (1.0 - a * a)) * xi)
+                vix += h * ex
+                viy += h * ey
+                viz += h * ez
                 vel[j, 0] -= h * ex
                 vel[j, 1] -= h * ey
                 vel[j, 2] -= h * ez
                 if virial is not None:
-                    # impulse h e over dt, as a force, times r_ij; both halves on i and j
-                    g = h / dt * r
+                    # the impulse h e over dt is a pair force; r_ij (x) F_ij, half to each
+                    g = 0.5 * h / dt * r
                     w0 = g * ex * ex
                     w1 = g * ey * ey
                     w2 = g * ez * ez
                     w3 = g * ex * ey
                     w4 = g * ex * ez
                     w5 = g * ey * ez
-                    virial[i, 0] += 0.5 * w0
-                    virial[i, 1] += 0.5 * w1
-                    virial[i, 2] += 0.5 * w2
-                    virial[i, 3] += 0.5 * w3
-                    virial[i, 4] += 0.5 * w4
-                    virial[i, 5] += 0.5 * w5
-                    virial[j, 0] += 0.5 * w0
-                    virial[j, 1] += 0.5 * w1
-                    virial[j, 2] += 0.5 * w2
-                    virial[j, 3] += 0.5 * w3
-                    virial[j, 4] += 0.5 * w4
-                    virial[j, 5] += 0.5 * w5
+                    virial[i, 0] += w0
+                    virial[i, 1] += w1
+                    virial[i, 2] += w2
+                    virial[i, 3] += w3
+                    virial[i, 4] += w4
+                    virial[i, 5] += w5
+                    virial[j, 0] += w0
+                    virial[j, 1] += w1
+                    virial[j, 2] += w2
+                    virial[j, 3] += w3
+                    virial[j, 4] += w4
+                    virial[j, 5] += w5
+            vel[i, 0] = vix
+            vel[i, 1] = viy
+            vel[i, 2] = viz
 
 
 def slab_colours(nslab, periodic_x):
@@ -277,18 +282,15 @@ def slab_colours(nslab, periodic_x):
     return [s[0::2], s[1::2]]
 
 
-def ou_sweep(pos, vel, tag, count, index, box, half, periodic_x, r_c, gamma, kT, dt,
-             key, step, virial=None):
+def ou_sweep(nl, pos, vel, tag, r_c, gamma, kT, dt, key, step, virial=None):
     """One Shardlow sweep: every pair's dissipative+random update over dt, in turn.
 
     The pair updates are applied one after another (each sees the velocities the previous
-    ones left), in an order fixed by the positions alone: x-slabs of width >= r_c, by
-    colour, then particles by index, then neighbours by index.  Slabs of one colour run in
-    parallel, touching disjoint particles, so the result does not depend on the thread
-    count.  Conserves momentum pair by pair.
+    ones left), in an order fixed by the neighbour list: x-slabs by colour, then particles
+    by index, then neighbours by index.  Slabs of one colour run in parallel, touching
+    disjoint particles, so the result does not depend on the thread count.  Conserves
+    momentum pair by pair.  nl is a NeighbourList built with sweep=True.
     """
-    nslab = int(box[0] // r_c)
-    slab, slab_start, members = _slab_members(pos, box, nslab)
-    for tasks in slab_colours(nslab, periodic_x):
-        _ou_sweep_colour(tasks, pos, vel, tag, count, index, box, half, r_c, gamma, kT, dt,
-                         key, step, slab, slab_start, members, nslab, periodic_x, virial)
+    for tasks in nl.sweep_colours:
+        _ou_sweep_colour(tasks, nl.slab_start, nl.slab_members, pos, vel, tag, nl.sweep_count, nl.sweep_index,
+                         nl.box, nl.half, r_c, gamma, kT, dt, key, step, virial)

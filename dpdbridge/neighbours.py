@@ -1,7 +1,7 @@
 """Verlet neighbour lists with a skin, built from a cell list.
 
 The list is *full* (each pair appears in the rows of both particles): the neighbours of
-particle i are ``index[i, :count[i]]``, sorted by particle index.  Full rows let every
+particle i are ``index[i, :count[i]]``, in cell order.  Full rows let every
 force kernel run in parallel over particles with no two threads writing the same
 particle, and each row is summed by one thread in a fixed order, so a run does not
 depend on the thread count.  The vectorised sums do depend on a row's contents (skin
@@ -17,6 +17,7 @@ the cutoff is always in it.
 import numpy as np
 from numba import njit, prange
 
+from . import kernels
 from .kernels import FASTMATH
 
 
@@ -93,8 +94,8 @@ def _stencils(ncell, periodic):
 
 @njit(cache=True, parallel=True, fastmath=FASTMATH)
 def _scan(pos, box, half, cell_of, stencil, cell_start, members, rlist2, count, index):
-    """Write each particle's neighbours within rlist into its row of index [n, cap],
-    sorted by particle index; count[i] is the row length (> cap: the row overflowed)."""
+    """Write each particle's neighbours within rlist into its row of index [n, cap], in
+    the order of the cell stencil; count[i] is the row length (> cap: overflow)."""
     n = pos.shape[0]
     cap = index.shape[1]
     # positions in cell order, so that the scan of a cell reads memory in sequence
@@ -129,18 +130,12 @@ def _scan(pos, box, half, cell_of, stencil, cell_start, members, rlist2, count, 
                     dz -= box[2]
                 elif dz < -half[2]:
                     dz += box[2]
-                if dx * dx + dy * dy + dz * dz < rlist2:
-                    j = members[m]
-                    if j != i:
-                        if k < cap:
-                            # insertion keeps the row sorted; rows come out nearly sorted
-                            # when particles are stored in cell order, so this is cheap
-                            p = k
-                            while p > 0 and index[i, p - 1] > j:
-                                index[i, p] = index[i, p - 1]
-                                p -= 1
-                            index[i, p] = j
-                        k += 1
+                # branch-free append: the slot is written whatever the test says
+                # and kept only if the pair is in range
+                j = members[m]
+                if k < cap:
+                    index[i, k] = j
+                k += (dx * dx + dy * dy + dz * dz < rlist2) & (j != i)
         count[i] = k
 
 
@@ -173,10 +168,10 @@ def cell_grid(box, rlist, periodic):
 
 
 class NeighbourList:
-    """Full, index-sorted Verlet list of the pairs closer than r_c + skin.
+    """Full Verlet list of the pairs closer than r_c + skin.
 
-    Row i holds the neighbours of particle i: ``index[i, :count[i]]``, in increasing
-    particle index.  Rows have a fixed capacity, grown when a build overflows it.
+    Row i holds the neighbours of particle i: ``index[i, :count[i]]``, in the order of
+    the cells of its stencil.  Rows have a fixed capacity, grown when a build overflows it.
 
     Parameters
     ----------
@@ -184,9 +179,10 @@ class NeighbourList:
     periodic : (3,) bool
     r_cut : float, interaction cutoff (r_c)
     skin : float, extra range; the list stays valid until a particle moves skin/2
+    sweep : also keep the half rows of the Shardlow sweep (kernels.sweep_rows), by x-slab
     """
 
-    def __init__(self, box, periodic, r_cut, skin):
+    def __init__(self, box, periodic, r_cut, skin, sweep=False):
         self.box = np.asarray(box, dtype=np.float64)
         self.periodic = np.asarray(periodic, dtype=np.bool_)
         self.half = np.where(self.periodic, 0.5 * self.box, np.inf)
@@ -199,6 +195,9 @@ class NeighbourList:
         self.index = None
         self.ref = None
         self.builds = 0
+        self.sweep = sweep
+        if sweep:
+            self.sweep_colours = kernels.slab_colours(int(self.ncell[0]), bool(self.periodic[0]))
 
     def build(self, pos):
         n = pos.shape[0]
@@ -206,9 +205,8 @@ class NeighbourList:
         cell_start, members = _bin_cells(cc, self.ncell)
         cell_of = (cc[:, 0] * self.ncell[1] + cc[:, 1]) * self.ncell[2] + cc[:, 2]
         if self.index is None or self.index.shape[0] != n:
-            # room for twice the mean number of neighbours of a uniform liquid
-            mean = n / np.prod(self.box) * 4.0 / 3.0 * np.pi * self.r_list ** 3
-            self.index = np.empty((n, max(16, int(2 * mean) + 8)), dtype=np.int32)
+            # rows a quarter longer than those of a uniform liquid; grown on overflow
+            self.index = np.empty((n, int(1.25 * self._mean_row(n)) + 16), dtype=np.int32)
             self.count = np.empty(n, dtype=np.int64)
         while True:
             _scan(pos, self.box, self.half, cell_of, self.stencil, cell_start, members, self.r_list ** 2,
@@ -217,8 +215,34 @@ class NeighbourList:
             if worst <= self.index.shape[1]:
                 break
             self.index = np.empty((n, worst + worst // 4 + 8), dtype=np.int32)
+        if self.sweep:
+            self._build_sweep(cc, n)
         self.ref = np.array(pos, copy=True)
         self.builds += 1
+
+    def cell_order(self, pos):
+        """Permutation that stores particles cell by cell."""
+        return _bin_cells(_cell_coords(pos, self.box, self.ncell), self.ncell)[1]
+
+    def _mean_row(self, n):
+        return n / np.prod(self.box) * 4.0 / 3.0 * np.pi * self.r_list ** 3
+
+    def _build_sweep(self, cc, n):
+        xslab = np.ascontiguousarray(cc[:, 0])
+        nslab = int(self.ncell[0])
+        zero = np.zeros_like(xslab)
+        self.slab_start, self.slab_members = _bin_cells(np.stack([xslab, zero, zero], axis=1),
+                                                        np.array([nslab, 1, 1]))
+        if getattr(self, "sweep_index", None) is None or self.sweep_index.shape[0] != n:
+            self.sweep_index = np.empty((n, int(0.65 * self._mean_row(n)) + 16), dtype=np.int32)
+            self.sweep_count = np.empty(n, dtype=np.int64)
+        while True:
+            kernels.sweep_rows(xslab, self.count, self.index, nslab, bool(self.periodic[0]), self.sweep_count,
+                               self.sweep_index)
+            worst = int(self.sweep_count.max()) if n else 0
+            if worst <= self.sweep_index.shape[1]:
+                break
+            self.sweep_index = np.empty((n, worst + worst // 4 + 8), dtype=np.int32)
 
     def pairs(self):
         """Number of stored (directed) neighbour entries."""

@@ -5,8 +5,8 @@
                                 seed, integrator, rng_counter (last step written)
     /observables/<name>/{step,time,value}   flat names, appended block by block
     /particles/all/box          edges, boundary
-    /particles/all/{position,velocity,force,list_reference}/{step,time,value}   one frame per checkpoint
-    /particles/all/{species,tag}
+    /particles/all/{position,velocity,force,list_reference,id,species}/{step,time,value}
+                                one frame per checkpoint; id is the permanent particle tag
 
 All datasets are created before the run starts and the file is then written in SWMR
 mode (single writer, multiple readers): HDF5 orders its metadata writes so that the file
@@ -25,8 +25,10 @@ from . import __version__
 
 # list_reference: the positions at which the neighbour list was last built.  The pair
 # sums are vectorised, so their rounding depends on the list's contents; a resumed run
-# rebuilds its list from these positions to continue bit for bit.
-_FRAME_ELEMENTS = ("position", "velocity", "force", "list_reference")
+# rebuilds its list from these positions to continue bit for bit.  Particles are
+# reordered in memory now and then (for locality), so id and species are per frame too.
+_FRAME_ELEMENTS = ("position", "velocity", "force", "list_reference", "id", "species")
+_FRAME_SHAPES = {"id": ((), np.int64), "species": ((), np.int64)}
 
 
 class OutputError(RuntimeError):
@@ -54,8 +56,7 @@ class RunFile:
         self.buffer = {o.name: ([], []) for o in observables}
 
     @classmethod
-    def create(cls, path, scene_text, effects, seed, integrator, n, box, observables, shapes, species, tag, dt,
-               species_names):
+    def create(cls, path, scene_text, effects, seed, integrator, n, box, observables, shapes, dt, species_names):
         try:
             h5 = h5py.File(path, "w", libver="latest")
         except OSError as e:
@@ -83,9 +84,8 @@ class RunFile:
             g = allp.create_group(name)
             _appendable(g, "step", (), np.int64, 16)
             _appendable(g, "time", (), np.float64, 16)
-            _appendable(g, "value", (n, 3), np.float64, 1)
-        allp.create_dataset("species", data=species)
-        allp.create_dataset("tag", data=tag)
+            shape, dtype = _FRAME_SHAPES.get(name, ((3,), np.float64))
+            _appendable(g, "value", (n,) + shape, dtype, 1)
         h5.swmr_mode = True
         return cls(h5, observables, dt)
 
@@ -121,7 +121,7 @@ class RunFile:
                 _append(g["step"], np.asarray(steps, dtype=np.int64))
             self.buffer[o.name] = ([], [])
         allp = self.h5["particles/all"]
-        for name, arr in zip(_FRAME_ELEMENTS, (st.pos, st.vel, st.force, list_reference)):
+        for name, arr in zip(_FRAME_ELEMENTS, (st.pos, st.vel, st.force, list_reference, st.tag, st.species)):
             _append(allp[name]["value"], arr[None])
         for name in _FRAME_ELEMENTS:
             _append(allp[name]["time"], [st.step * self.dt])
@@ -159,8 +159,9 @@ def read_last_frame(h5):
         raise OutputError(f"{h5.filename}: holds no checkpoint to resume from")
     allp = h5["particles/all"]
     step = int(allp["position"]["step"][k])
-    return (step, allp["position"]["value"][k], allp["velocity"]["value"][k], allp["force"]["value"][k],
-            allp["species"][:], allp["tag"][:], allp["list_reference"]["value"][k])
+    frame = {name: allp[name]["value"][k] for name in _FRAME_ELEMENTS}
+    return (step, frame["position"], frame["velocity"], frame["force"], frame["species"], frame["id"],
+            frame["list_reference"])
 
 
 def read_observable(h5, name):

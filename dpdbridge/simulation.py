@@ -13,6 +13,11 @@ from .neighbours import NeighbourList
 from .observables import make_observables
 
 
+# Steps between re-sorts of the particles into cell order: diffusion (D ~ 0.1 r_c^2/tau)
+# takes thousands of steps to scramble memory locality.
+REORDER_EVERY = 500
+
+
 class RunError(RuntimeError):
     """A run that had to stop; what was finished is in the output."""
 
@@ -46,7 +51,8 @@ class Simulation:
         self.periodic = np.array([True, True, True])
         self.volume = float(np.prod(self.box))
         self.forcefield = ForceField(self.fluid, self.box, self.periodic, run["seed"])
-        self.neighbours = NeighbourList(self.box, self.periodic, self.fluid.r_c, run["skin"])
+        self.neighbours = NeighbourList(self.box, self.periodic, self.fluid.r_c, run["skin"],
+                                        sweep=run["integrator"] == "shardlow" and self.fluid.thermostat)
         self.integrator = make_integrator(run["integrator"], self.forcefield, run["dt"], run["lambda"])
         self.observables = make_observables(scene)
         self.needs_virial = any(o.needs_virial for o in self.observables)
@@ -71,8 +77,20 @@ class Simulation:
         out = self.scene["output"]
         return step > self.scene["run"]["equilibration"] and step % out["every"] == 0
 
+    def reorder(self):
+        """Store the particles in cell order again (they diffuse away from it), and rebuild
+        the neighbour list for the new indices.  Done at fixed steps, so that a resumed
+        run does it where the straight run did."""
+        st = self.state
+        perm = self.neighbours.cell_order(st.pos)
+        for name in ("pos", "vel", "force", "species", "tag"):
+            setattr(st, name, np.ascontiguousarray(getattr(st, name)[perm]))
+        self.neighbours.build(st.pos)
+
     def step(self):
         """Advance one step; return the observable values if this step is sampled, else None."""
+        if self.state.step % REORDER_EVERY == 0 and self.state.step > 0:
+            self.reorder()
         nxt = self.state.step + 1
         sampling = self.is_sampling_step(nxt) and self.observables
         virial = np.zeros((self.state.n, 6)) if sampling and self.needs_virial else None
@@ -116,7 +134,7 @@ def run(scene, path, total_steps, resume=False, quiet=False, log=print):
         shapes = [o.shape(sim) for o in sim.observables]
         out = output.RunFile.create(path, scenes.dumps(scene), sim.effects(), scene["run"]["seed"],
                                     scene["run"]["integrator"], sim.state.n, sim.box, sim.observables, shapes,
-                                    sim.state.species, sim.state.tag, scene["run"]["dt"], sim.fluid.species)
+                                    scene["run"]["dt"], sim.fluid.species)
         out.checkpoint(sim.state, sim.neighbours.ref)
     st = sim.state
     log(f"{st.n} particles, box {' x '.join(f'{x:g}' for x in sim.box)}, dt {scene['run']['dt']:g}, "

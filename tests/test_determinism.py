@@ -4,7 +4,7 @@ import numba
 import numpy as np
 import pytest
 
-from dpdbridge import cli, output
+from dpdbridge import cli, output, simulation
 from dpdbridge.simulation import Simulation
 
 from conftest import make_scene
@@ -17,7 +17,8 @@ def final_state(path):
 
 @pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="needs 2 threads")
 @pytest.mark.parametrize("integrator", ["shardlow", "mvv"])
-def test_one_and_two_threads_give_the_same_trajectory(integrator):
+def test_one_and_two_threads_give_the_same_trajectory(integrator, monkeypatch):
+    monkeypatch.setattr(simulation, "REORDER_EVERY", 25)
     states = []
     for t in (1, 2):
         numba.set_num_threads(t)
@@ -47,7 +48,9 @@ observables = ["temperature", "pressure_tensor"]
 
 
 @pytest.mark.parametrize("integrator", ["shardlow", "mvv"])
-def test_resume_gives_the_straight_run_bit_for_bit(tmp_path, integrator):
+def test_resume_gives_the_straight_run_bit_for_bit(tmp_path, integrator, monkeypatch):
+    """Across checkpoints, list rebuilds and memory reorders (every 40 steps here)."""
+    monkeypatch.setattr(simulation, "REORDER_EVERY", 40)
     scene = _write_scene(tmp_path, integrator)
     straight, part = tmp_path / "straight.h5", tmp_path / "part.h5"
     assert cli.main(["run", str(scene), "-o", str(straight), "--quiet"]) == 0
@@ -58,6 +61,7 @@ def test_resume_gives_the_straight_run_bit_for_bit(tmp_path, integrator):
     assert a[0] == b[0] == 300
     for x, y in zip(a[1:], b[1:]):
         assert np.array_equal(x, y)
+    assert not np.array_equal(a[5], np.sort(a[5])), "no reorder happened: the test would miss its bugs"
     with output.open_run(straight) as h5s, output.open_run(part) as h5p:
         for name in ("temperature", "pressure_tensor"):
             s1, v1 = output.read_observable(h5s, name)

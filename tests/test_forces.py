@@ -126,10 +126,10 @@ def test_shardlow_sweep_conserves_momentum_and_is_order_fixed():
     n = 1300
     pos = rng.random((n, 3)) * BOX
     vel = rng.normal(size=(n, 3))
-    nl = NeighbourList(BOX, [True] * 3, 1.0, 0.3)
+    nl = NeighbourList(BOX, [True] * 3, 1.0, 0.3, sweep=True)
     nl.build(pos)
     tag = np.arange(n)
     v1 = vel.copy()
-    kernels.ou_sweep(pos, v1, tag, nl.count, nl.index, BOX, BOX / 2, True, 1.0, 4.5, 1.0, 0.01, seed_key(1), 0)
+    kernels.ou_sweep(nl, pos, v1, tag, 1.0, 4.5, 1.0, 0.01, seed_key(1), 0)
     assert np.abs(v1 - vel).max() > 1e-3
     np.testing.assert_allclose(v1.sum(axis=0), vel.sum(axis=0), atol=1e-11)

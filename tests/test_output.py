@@ -40,7 +40,7 @@ def test_slab_run_layout_and_analysis(tmp_path, capsys):
         assert h5["observables/pressure_tensor/value"].shape[1] == 6
         pos = h5["particles/all/position"]
         assert list(pos["step"][:]) == [0, 100, 200]
-        n = h5["particles/all/species"].shape[0]
+        n = h5["particles/all/position/value"].shape[1]
         assert pos["value"].shape == (3, n, 3) and n == round(6.05 * 25 * 6)
     capsys.readouterr()
     assert cli.main(["analyze", str(out), "--json"]) == 0
