@@ -17,6 +17,8 @@ checkpoint and appends from there.
 """
 
 import json
+import os
+from pathlib import Path
 
 import h5py
 import numpy as np
@@ -91,7 +93,13 @@ class RunFile:
 
     @classmethod
     def reopen(cls, path, observables, dt, at_step):
-        h5 = h5py.File(path, "r+", libver="latest")
+        try:
+            h5 = h5py.File(path, "r+", libver="latest")
+        except OSError as e:
+            if "already open for write" not in str(e):
+                raise OutputError(f"{path}: cannot open for writing ({str(e).split(';')[0].strip()})") from None
+            _recover(path)
+            h5 = h5py.File(path, "r+", libver="latest")
         for o in observables:
             g = h5["observables"][o.name]
             keep = int(np.searchsorted(g["step"][:], at_step, side="right"))
@@ -131,6 +139,19 @@ class RunFile:
 
     def close(self):
         self.h5.close()
+
+
+def _recover(path):
+    """A writer that was killed leaves the file marked 'open for write'.  HDF5 can still
+    read it (SWMR kept it consistent) but refuses to write it: copy everything into a
+    fresh file and put it in place of the old one."""
+    path = Path(path)
+    tmp = path.with_name(path.name + ".recovering")
+    with h5py.File(path, "r", libver="latest", swmr=True) as src, h5py.File(tmp, "w", libver="latest") as dst:
+        for name in src:
+            src.copy(src[name], dst, name=name)
+        dst.attrs.update(src.attrs)
+    os.replace(tmp, path)
 
 
 def valid_frames(h5):

@@ -1,0 +1,88 @@
+"""Throughput of dpdbridge beside LAMMPS (pair_style mdpd, fix mvv/dpd) on the same bulk
+liquid, measured in one session, interleaved so that both see the same machine load.
+
+LAMMPS comes from PyPI in a venv of its own (not a dependency of dpdbridge):
+
+    python3 -m venv lmp-venv && lmp-venv/bin/pip install "lammps[mpi]"
+    python benchmarks/peer_lammps.py --lammps-venv lmp-venv [--particles 8000 32000 128000] [--repeats 3]
+
+For each N: LAMMPS on 1 and 2 MPI ranks (in.mdpd_bulk after in.mdpd_bulk_prep), dpdbridge
+on 1 and 2 threads with both integrators; the median of --repeats runs of each, and the
+ratios to LAMMPS at the same core count.  Writes a JSON file with every timing.
+"""
+
+import argparse
+import json
+import os
+import re
+import statistics
+import subprocess
+import sys
+from pathlib import Path
+
+from dpdbridge import bench
+
+HERE = Path(__file__).resolve().parent / "lammps"
+
+
+def lammps_env(venv):
+    env = dict(os.environ)
+    env["LD_LIBRARY_PATH"] = str(Path(venv) / "lib") + ":" + env.get("LD_LIBRARY_PATH", "")
+    env["PATH"] = str(Path(venv) / "bin") + ":" + env["PATH"]
+    env["OMP_NUM_THREADS"] = "1"
+    return env
+
+
+def lammps_rate(venv, work, n, ranks, nsteps):
+    """katom-step/s * 1000 from the 'Performance:' line of a timed in.mdpd_bulk run."""
+    env = lammps_env(venv)
+    if not (work / f"bulk_{n}.data").exists():
+        subprocess.run(["lmp", "-in", str(HERE / "in.mdpd_bulk_prep"), "-var", "N", str(n), "-var", "neq", "500",
+                        "-log", "none", "-screen", "none"], cwd=work, env=env, check=True)
+    cmd = ["lmp", "-in", str(HERE / "in.mdpd_bulk"), "-var", "N", str(n), "-var", "nsteps", str(nsteps),
+           "-log", "none"]
+    if ranks > 1:
+        cmd = ["mpirun", "-np", str(ranks)] + cmd
+    out = subprocess.run(cmd, cwd=work, env=env, check=True, capture_output=True, text=True).stdout
+    m = re.search(r"Performance:.*?([\d.]+) katom-step/s", out)
+    if not m:
+        raise RuntimeError("no Performance line in LAMMPS output:\n" + out[-2000:])
+    return float(m.group(1)) * 1e3
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--lammps-venv", required=True)
+    p.add_argument("--work", default="peer_work", help="folder for LAMMPS data files")
+    p.add_argument("--particles", type=int, nargs="+", default=[8000, 32000, 128000])
+    p.add_argument("--repeats", type=int, default=3)
+    p.add_argument("--out", default="peer_lammps.json")
+    args = p.parse_args(argv)
+    work = Path(args.work)
+    work.mkdir(exist_ok=True)
+    rows = []
+    for n in args.particles:
+        nsteps = max(50, int(4e6 / n))  # a few seconds of LAMMPS time per run
+        runs = {}
+        for _ in range(args.repeats):
+            for ranks in (1, 2):
+                runs.setdefault(f"lammps_np{ranks}", []).append(lammps_rate(args.lammps_venv, work, n, ranks, nsteps))
+                for integ in ("mvv", "shardlow"):
+                    r = subprocess.run([sys.executable, "-m", "dpdbridge.cli", "bench", "--particles", str(n),
+                                        "--threads", str(ranks), "--integrator", integ, "--json"],
+                                       check=True, capture_output=True, text=True).stdout
+                    runs.setdefault(f"dpdbridge_{integ}_t{ranks}", []).append(json.loads(r)["particle_steps_per_s"])
+        med = {k: statistics.median(v) for k, v in runs.items()}
+        row = {"particles": n, "median": med, "runs": runs}
+        for integ in ("mvv", "shardlow"):
+            for t in (1, 2):
+                row[f"ratio_{integ}_t{t}"] = med[f"dpdbridge_{integ}_t{t}"] / med[f"lammps_np{t}"]
+        rows.append(row)
+        print(f"N={n}: " + ", ".join(f"{k} {v / 1e6:.3f} M/s" for k, v in med.items()), flush=True)
+        print("   ratios to LAMMPS at the same core count: " +
+              ", ".join(f"{k[6:]} {v:.2f}" for k, v in row.items() if k.startswith("ratio")), flush=True)
+    Path(args.out).write_text(json.dumps(rows, indent=2))
+
+
+if __name__ == "__main__":
+    main()
