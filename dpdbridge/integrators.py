@@ -22,6 +22,16 @@ from numba import njit, prange
 from . import kernels
 
 
+@njit(cache=True, inline="always")
+def _wrap(x, L, periodic):
+    """x folded into [0, L) along a periodic axis."""
+    if periodic:
+        x -= L * math.floor(x / L)
+        if x >= L:  # round-off of a tiny negative x
+            x -= L
+    return x
+
+
 @njit(cache=True, parallel=True)
 def _kick_drift(pos, vel, force, dt, box, periodic):
     """v += dt/2 F; x += dt v; wrap x into the box along periodic axes."""
@@ -29,12 +39,7 @@ def _kick_drift(pos, vel, force, dt, box, periodic):
     for i in prange(pos.shape[0]):
         for d in range(3):
             vel[i, d] += h * force[i, d]
-            x = pos[i, d] + dt * vel[i, d]
-            if periodic[d]:
-                x -= box[d] * math.floor(x / box[d])
-                if x >= box[d]:
-                    x -= box[d]
-            pos[i, d] = x
+            pos[i, d] = _wrap(pos[i, d] + dt * vel[i, d], box[d], periodic[d])
 
 
 @njit(cache=True, parallel=True)
@@ -53,12 +58,7 @@ def _mvv_drift(pos, vel, force, vpred, dt, lam, box, periodic):
         for d in range(3):
             vpred[i, d] = vel[i, d] + lam * dt * force[i, d]
             vel[i, d] += h * force[i, d]
-            x = pos[i, d] + dt * vel[i, d]
-            if periodic[d]:
-                x -= box[d] * math.floor(x / box[d])
-                if x >= box[d]:
-                    x -= box[d]
-            pos[i, d] = x
+            pos[i, d] = _wrap(pos[i, d] + dt * vel[i, d], box[d], periodic[d])
 
 
 class Shardlow:

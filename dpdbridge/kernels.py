@@ -247,27 +247,22 @@ def _ou_sweep_colour(tasks, slab_start, members, pos, vel, tag, sweep_count, swe
                 if virial is not None:
                     # the impulse h e over dt is a pair force; r_ij (x) F_ij, half to each
                     g = 0.5 * h / dt * r
-                    w0 = g * ex * ex
-                    w1 = g * ey * ey
-                    w2 = g * ez * ez
-                    w3 = g * ex * ey
-                    w4 = g * ex * ez
-                    w5 = g * ey * ez
-                    virial[i, 0] += w0
-                    virial[i, 1] += w1
-                    virial[i, 2] += w2
-                    virial[i, 3] += w3
-                    virial[i, 4] += w4
-                    virial[i, 5] += w5
-                    virial[j, 0] += w0
-                    virial[j, 1] += w1
-                    virial[j, 2] += w2
-                    virial[j, 3] += w3
-                    virial[j, 4] += w4
-                    virial[j, 5] += w5
+                    _add_outer(virial, i, g, ex, ey, ez)
+                    _add_outer(virial, j, g, ex, ey, ez)
             vel[i, 0] = vix
             vel[i, 1] = viy
             vel[i, 2] = viz
+
+
+@njit(cache=True, inline="always")
+def _add_outer(virial, i, g, ex, ey, ez):
+    """virial[i] += g e (x) e, as xx, yy, zz, xy, xz, yz."""
+    virial[i, 0] += g * ex * ex
+    virial[i, 1] += g * ey * ey
+    virial[i, 2] += g * ez * ez
+    virial[i, 3] += g * ex * ey
+    virial[i, 4] += g * ex * ez
+    virial[i, 5] += g * ey * ez
 
 
 def slab_colours(nslab, periodic_x):
