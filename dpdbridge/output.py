@@ -119,21 +119,29 @@ class RunFile:
             vals.append(v)
 
     def checkpoint(self, st, list_reference):
-        """Append buffered samples and a frame of the state; flush."""
+        """Append buffered samples and a frame of the state; flush.
+
+        The values go first and are flushed before any `step` entry is written, so a
+        process killed at any point leaves no step entry whose data is not on disk.
+        """
+        obs = self.h5["observables"]
+        pending = []
         for o in self.observables:
             steps, vals = self.buffer[o.name]
             if steps:
-                g = self.h5["observables"][o.name]
+                g = obs[o.name]
                 _append(g["value"], np.asarray(vals, dtype=np.float64))
                 _append(g["time"], np.asarray(steps, dtype=np.float64) * self.dt)
-                _append(g["step"], np.asarray(steps, dtype=np.int64))
+                pending.append((g["step"], np.asarray(steps, dtype=np.int64)))
             self.buffer[o.name] = ([], [])
         allp = self.h5["particles/all"]
         for name, arr in zip(_FRAME_ELEMENTS, (st.pos, st.vel, st.force, list_reference, st.tag, st.species)):
             _append(allp[name]["value"], arr[None])
-        for name in _FRAME_ELEMENTS:
             _append(allp[name]["time"], [st.step * self.dt])
-            _append(allp[name]["step"], [st.step])
+            pending.append((allp[name]["step"], [st.step]))
+        self.h5.flush()
+        for ds, rows in pending:
+            _append(ds, rows)
         self.h5["parameters"].attrs["rng_counter"] = st.step
         self.h5.flush()
 
