@@ -34,6 +34,11 @@ def _estimate(x):
     return b.mean, b.err
 
 
+def surface_tension_series(ptens, Lz):
+    """gamma_s = L_z/2 [P_zz - (P_xx + P_yy)/2] per sample (two interfaces)."""
+    return 0.5 * Lz * (ptens[:, 2] - 0.5 * (ptens[:, 0] + ptens[:, 1]))
+
+
 def slab_regions(profile, bin_width):
     """(plateau mask, vapour mask) of a mean density profile whose film is centred in the box."""
     nb = profile.size
@@ -63,6 +68,7 @@ def analyze(path, discard=0):
         n = int(h5["particles/all/position/value"].shape[1])
         _, temp = _series(h5, "temperature", discard)
         psteps, ptens = _series(h5, "pressure_tensor", discard)
+        _, ptens_c = _series(h5, "pressure_tensor_conservative", discard)
         _, prof = _series(h5, "density_profile_z", discard)
         last = int(h5["parameters"].attrs["rng_counter"])
     box = scene["box"]["size"]
@@ -83,9 +89,9 @@ def analyze(path, discard=0):
         res["liquid_density"] = n / float(np.prod(box))
         res["liquid_density_err"] = 0.0
     else:
-        if ptens is not None and ptens.size:
-            gam = 0.5 * box[2] * (ptens[:, 2] - 0.5 * (ptens[:, 0] + ptens[:, 1]))
-            res["surface_tension"], res["surface_tension_err"] = _estimate(gam)
+        for key, p in (("surface_tension", ptens), ("surface_tension_conservative", ptens_c)):
+            if p is not None and p.size:
+                res[key], res[key + "_err"] = _estimate(surface_tension_series(p, box[2]))
         if prof is not None and prof.size:
             bin_width = box[2] / prof.shape[1]
             plateau, vapour, edges = slab_regions(prof.mean(axis=0), bin_width)
@@ -113,5 +119,7 @@ def format_summary(r):
              f"  liquid density   {pm('liquid_density')}"]
     if r["kind"] == "slab":
         lines += [f"  vapour density   {pm('vapour_density', '{:.3g}')}",
-                  f"  surface tension  {pm('surface_tension')}"]
+                  f"  surface tension  {pm('surface_tension')}  (all pair forces in the virial)"]
+        if "surface_tension_conservative" in r:
+            lines.append(f"                   {pm('surface_tension_conservative')}  (conservative forces only)")
     return "\n".join(lines)

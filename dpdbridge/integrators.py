@@ -82,13 +82,7 @@ class Shardlow:
         _kick_drift(st.pos, st.vel, st.force, dt, ff.box, ff.periodic)
         st.step += 1
         nl.update(st.pos)
-        if virial is not None and f.thermostat:
-            # the sweep wrote its impulse virial; add the conservative part on top
-            extra = np.empty_like(virial)
-            ff.compute(st, nl, virial=extra)
-            virial += extra
-        else:
-            ff.compute(st, nl, virial=virial)
+        ff.compute(st, nl, virial=virial)
         _kick(st.vel, st.force, 0.5 * dt)
 
     def initial_forces(self, st, nl):

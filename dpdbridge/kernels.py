@@ -61,6 +61,17 @@ def _separation(pos, i, j, box, half):
             _image(pos[i, 2] - pos[j, 2], box[2], half[2]))
 
 
+@njit(cache=True, inline="always")
+def _add_outer(virial, i, c, g, ex, ey, ez):
+    """virial[i, c:c+6] += g e (x) e, as xx, yy, zz, xy, xz, yz."""
+    virial[i, c] += g * ex * ex
+    virial[i, c + 1] += g * ey * ey
+    virial[i, c + 2] += g * ez * ez
+    virial[i, c + 3] += g * ex * ey
+    virial[i, c + 4] += g * ex * ez
+    virial[i, c + 5] += g * ey * ez
+
+
 @njit(cache=True, parallel=True, fastmath=FASTMATH)
 def local_density(pos, count, index, box, half, r_d, kernel, rho):
     """rho[i] = sum_j W(|r_ij|), the many-body density pass.  Writes into rho [n]."""
@@ -95,8 +106,9 @@ def pair_forces(pos, vel, species, tag, count, index, box, half, A, r_c,
     thermo : [gamma, sigma, 1/sqrt(dt)] or None for no dissipative and random force;
         vel is the velocity the dissipative force sees (the predicted one in MVV).
     key, step : keys of the pair random numbers (see rng.pair_xi).
-    virial : [n, 6] or None; if given, receives each particle's half of the pair virial
-        sum_j r_ij (x) F_ij / 2 in the order xx, yy, zz, xy, xz, yz.
+    virial : [n, 12] or None; if given, each particle's half of the pair virial
+        sum_j r_ij (x) F_ij / 2 is added to it: columns 0-5 the conservative forces,
+        6-11 the dissipative and random ones, each as xx, yy, zz, xy, xz, yz.
     """
     n = pos.shape[0]
     rc2 = r_c * r_c
@@ -107,12 +119,6 @@ def pair_forces(pos, vel, species, tag, count, index, box, half, A, r_c,
         fx = 0.0
         fy = 0.0
         fz = 0.0
-        wxx = 0.0
-        wyy = 0.0
-        wzz = 0.0
-        wxy = 0.0
-        wxz = 0.0
-        wyz = 0.0
         for k in range(count[i]):
             j = index[i, k]
             dx, dy, dz = _separation(pos, i, j, box, half)
@@ -127,32 +133,23 @@ def pair_forces(pos, vel, species, tag, count, index, box, half, A, r_c,
                 wd = 1.0 - r * inv_rd
                 if wd > 0.0:
                     f += B * (rho[i] + rho[j]) * wd
+            if virial is not None:
+                _add_outer(virial, i, 0, 0.5 * f * r, dx * inv_r, dy * inv_r, dz * inv_r)
             if thermo is not None:
                 ev = ((vel[i, 0] - vel[j, 0]) * dx + (vel[i, 1] - vel[j, 1]) * dy
                       + (vel[i, 2] - vel[j, 2]) * dz) * inv_r
                 xi = pair_xi(key, step, tag[i], tag[j])
-                f += wc * (thermo[1] * thermo[2] * xi - thermo[0] * wc * ev)
+                ft = wc * (thermo[1] * thermo[2] * xi - thermo[0] * wc * ev)
+                f += ft
+                if virial is not None:
+                    _add_outer(virial, i, 6, 0.5 * ft * r, dx * inv_r, dy * inv_r, dz * inv_r)
             f *= inv_r
             fx += f * dx
             fy += f * dy
             fz += f * dz
-            if virial is not None:
-                wxx += f * dx * dx
-                wyy += f * dy * dy
-                wzz += f * dz * dz
-                wxy += f * dx * dy
-                wxz += f * dx * dz
-                wyz += f * dy * dz
         force[i, 0] = fx
         force[i, 1] = fy
         force[i, 2] = fz
-        if virial is not None:
-            virial[i, 0] = 0.5 * wxx
-            virial[i, 1] = 0.5 * wyy
-            virial[i, 2] = 0.5 * wzz
-            virial[i, 3] = 0.5 * wxy
-            virial[i, 4] = 0.5 * wxz
-            virial[i, 5] = 0.5 * wyz
 
 
 @njit(cache=True, parallel=True, fastmath=FASTMATH)
@@ -247,22 +244,11 @@ def _ou_sweep_colour(tasks, slab_start, members, pos, vel, tag, sweep_count, swe
                 if virial is not None:
                     # the impulse h e over dt is a pair force; r_ij (x) F_ij, half to each
                     g = 0.5 * h / dt * r
-                    _add_outer(virial, i, g, ex, ey, ez)
-                    _add_outer(virial, j, g, ex, ey, ez)
+                    _add_outer(virial, i, 6, g, ex, ey, ez)
+                    _add_outer(virial, j, 6, g, ex, ey, ez)
             vel[i, 0] = vix
             vel[i, 1] = viy
             vel[i, 2] = viz
-
-
-@njit(cache=True, inline="always")
-def _add_outer(virial, i, g, ex, ey, ez):
-    """virial[i] += g e (x) e, as xx, yy, zz, xy, xz, yz."""
-    virial[i, 0] += g * ex * ex
-    virial[i, 1] += g * ey * ey
-    virial[i, 2] += g * ez * ez
-    virial[i, 3] += g * ex * ey
-    virial[i, 4] += g * ex * ez
-    virial[i, 5] += g * ey * ez
 
 
 def slab_colours(nslab, periodic_x):

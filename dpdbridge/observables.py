@@ -53,10 +53,12 @@ class Momentum(Observable):
 
 
 class PressureTensor(Observable):
-    """P_ab = (sum_i v_a v_b + sum_pairs r_a F_b) / V, as xx, yy, zz, xy, xz, yz."""
+    """P_ab = (sum_i v_a v_b + sum_pairs r_a F_b) / V, as xx, yy, zz, xy, xz, yz, with
+    every pair force in the virial (as LAMMPS counts it)."""
 
     name = "pressure_tensor"
     needs_virial = True
+    columns = slice(0, 12)
 
     def shape(self, sim):
         return (6,)
@@ -65,7 +67,16 @@ class PressureTensor(Observable):
         v = sim.state.vel
         kin = np.array([v[:, 0] @ v[:, 0], v[:, 1] @ v[:, 1], v[:, 2] @ v[:, 2],
                         v[:, 0] @ v[:, 1], v[:, 0] @ v[:, 2], v[:, 1] @ v[:, 2]])
-        return (kin + virial.sum(axis=0)) / sim.volume
+        w = virial[:, self.columns].sum(axis=0)
+        return (kin + w.reshape(-1, 6).sum(axis=0)) / sim.volume
+
+
+class PressureTensorConservative(PressureTensor):
+    """The same with only the conservative forces in the virial: the dissipative and
+    random forces average to zero in equilibrium, but their time-step bias does not."""
+
+    name = "pressure_tensor_conservative"
+    columns = slice(0, 6)
 
 
 class DensityProfileZ(Observable):
@@ -96,7 +107,8 @@ class DensityProfileZ(Observable):
 
 def make_observables(scene):
     table = {"temperature": Temperature, "kinetic_energy": KineticEnergy, "potential_energy": PotentialEnergy,
-             "momentum": Momentum, "pressure_tensor": PressureTensor}
+             "momentum": Momentum, "pressure_tensor": PressureTensor,
+             "pressure_tensor_conservative": PressureTensorConservative}
     out = []
     for name in scene["output"]["observables"]:
         out.append(DensityProfileZ(scene) if name == "density_profile_z" else table[name]())

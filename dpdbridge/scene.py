@@ -33,7 +33,8 @@ class Key:
 
 OBSERVABLES = {
     "temperature": "kinetic temperature sum m v^2 / (3N - 3)",
-    "pressure_tensor": "P_xx, P_yy, P_zz, P_xy, P_xz, P_yz: kinetic plus pair virial over V",
+    "pressure_tensor": "P_xx, P_yy, P_zz, P_xy, P_xz, P_yz: kinetic plus pair virial (all pair forces) over V",
+    "pressure_tensor_conservative": "the same with only the conservative pair forces in the virial",
     "potential_energy": "total potential energy (Warren kernel or B = 0 only)",
     "kinetic_energy": "sum m v^2 / 2",
     "momentum": "total momentum [3]",

@@ -93,7 +93,7 @@ class Simulation:
             self.reorder()
         nxt = self.state.step + 1
         sampling = self.is_sampling_step(nxt) and self.observables
-        virial = np.zeros((self.state.n, 6)) if sampling and self.needs_virial else None
+        virial = np.zeros((self.state.n, 12)) if sampling and self.needs_virial else None
         self.integrator.step(self.state, self.neighbours, virial)
         if sampling:
             return [o.sample(self, virial) for o in self.observables]

@@ -133,3 +133,25 @@ def test_shardlow_sweep_conserves_momentum_and_is_order_fixed():
     kernels.ou_sweep(nl, pos, v1, tag, 1.0, 4.5, 1.0, 0.01, seed_key(1), 0)
     assert np.abs(v1 - vel).max() > 1e-3
     np.testing.assert_allclose(v1.sum(axis=0), vel.sum(axis=0), atol=1e-11)
+
+
+def test_pair_virial_of_two_particles():
+    """P V = sum m v v + r_ij (x) F_ij: with one pair along e, the virial is r F e (x) e,
+    split into its conservative and thermostat columns."""
+    from dpdbridge import kernels
+    r = 0.55
+    st, e = pair_state(r, v_rel=(0.3, -0.2, 0.9))
+    fluid = Fluid(A=np.array([[-40.0]]), B=25.0, gamma=4.5)
+    ff = ForceField(fluid, BOX, [True] * 3, 5)
+    nl = NeighbourList(BOX, [True] * 3, 1.0, 0.3)
+    nl.build(st.pos)
+    virial = np.zeros((2, 12))
+    thermo = np.array([4.5, 3.0, 10.0])
+    ff.compute(st, nl, thermo=thermo, virial=virial)
+    total = virial.sum(axis=0)
+    fc = -40.0 * (1 - r) + 25.0 * 2 * warren(r, 0.75) * (1 - r / 0.75)
+    f_all = st.force[0] @ e
+    outer = np.array([e[0] * e[0], e[1] * e[1], e[2] * e[2], e[0] * e[1], e[0] * e[2], e[1] * e[2]])
+    np.testing.assert_allclose(total[:6], r * fc * outer, rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(total[:6] + total[6:], r * f_all * outer, rtol=1e-12, atol=1e-14)
+    assert np.abs(total[6:]).max() > 1e-3

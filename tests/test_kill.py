@@ -57,8 +57,16 @@ def test_sigkill_keeps_finished_blocks_and_resumes_bit_for_bit(tmp_path):
     with output.open_run(killed) as a, output.open_run(straight) as b:
         fa, fb = output.read_last_frame(a), output.read_last_frame(b)
         assert fa[0] == fb[0] == target
-        for x, y in zip(fa[1:], fb[1:]):
-            assert np.array_equal(x, y)
+        diffs = {name: float(np.abs(x - y).max()) for name, x, y in
+                 zip(("position", "velocity", "force", "species", "id", "list_reference"), fa[1:], fb[1:])}
+        common = sorted(set(a["particles/all/position/step"][:]) & set(b["particles/all/position/step"][:]))
+        per_frame = {}
+        for s_ in common:
+            ia = list(a["particles/all/position/step"][:]).index(s_)
+            ib = list(b["particles/all/position/step"][:]).index(s_)
+            per_frame[int(s_)] = float(np.abs(a["particles/all/velocity/value"][ia]
+                                              - b["particles/all/velocity/value"][ib]).max())
+        assert all(v == 0 for v in diffs.values()), f"killed at {step}: {diffs}; velocity diff per frame {per_frame}"
         sa, va = output.read_observable(a, "temperature")
         sb, vb = output.read_observable(b, "temperature")
         assert np.array_equal(sa, sb) and np.array_equal(va, vb)
