@@ -29,8 +29,10 @@ def _series(h5, name, discard):
     return steps[keep], values[keep]
 
 
-def _estimate(x):
+def _estimate(x, flags=None):
     b = block_average(x)
+    if flags is not None:
+        flags.append(b.converged)
     return b.mean, b.err
 
 
@@ -70,17 +72,18 @@ def analyze(path, discard=0):
         psteps, ptens = _series(h5, "pressure_tensor", discard)
         _, ptens_c = _series(h5, "pressure_tensor_conservative", discard)
         _, prof = _series(h5, "density_profile_z", discard)
-        last = int(h5["parameters"].attrs["rng_counter"])
+        last = int(h5["parameters/rng_counter"][0])
     box = scene["box"]["size"]
     kind = scene["geometry"]["kind"]
     res = {"file": str(path), "kind": kind, "particles": n, "steps": last, "effects": effects,
            "dt": scene["run"]["dt"], "integrator": scene["run"]["integrator"],
            "density_kernel": scene["fluid"]["density_kernel"]}
     nan = float("nan")
-    res["temperature"], res["temperature_err"] = _estimate(temp) if temp is not None and temp.size else (nan, nan)
+    flags = []  # whether each block-averaged error bar levelled off
+    res["temperature"], res["temperature_err"] = _estimate(temp, flags) if temp is not None and temp.size else (nan, nan)
     res["samples"] = int(temp.size) if temp is not None else 0
     if ptens is not None and ptens.size:
-        res["pressure"], res["pressure_err"] = _estimate(ptens[:, :3].mean(axis=1))
+        res["pressure"], res["pressure_err"] = _estimate(ptens[:, :3].mean(axis=1), flags)
     else:
         res["pressure"] = res["pressure_err"] = nan
     res["surface_tension"] = res["surface_tension_err"] = nan
@@ -91,16 +94,17 @@ def analyze(path, discard=0):
     else:
         for key, p in (("surface_tension", ptens), ("surface_tension_conservative", ptens_c)):
             if p is not None and p.size:
-                res[key], res[key + "_err"] = _estimate(surface_tension_series(p, box[2]))
+                res[key], res[key + "_err"] = _estimate(surface_tension_series(p, box[2]), flags)
         if prof is not None and prof.size:
             bin_width = box[2] / prof.shape[1]
             plateau, vapour, edges = slab_regions(prof.mean(axis=0), bin_width)
-            res["liquid_density"], res["liquid_density_err"] = _estimate(prof[:, plateau].mean(axis=1))
+            res["liquid_density"], res["liquid_density_err"] = _estimate(prof[:, plateau].mean(axis=1), flags)
             if vapour.any():
-                res["vapour_density"], res["vapour_density_err"] = _estimate(prof[:, vapour].mean(axis=1))
+                res["vapour_density"], res["vapour_density_err"] = _estimate(prof[:, vapour].mean(axis=1), flags)
             res["film_edges"] = [float(e) for e in edges]
         else:
             res["liquid_density"] = res["liquid_density_err"] = nan
+    res["error_bars_converged"] = bool(flags) and all(flags)
     return res
 
 
@@ -122,4 +126,7 @@ def format_summary(r):
                   f"  surface tension  {pm('surface_tension')}  (all pair forces in the virial)"]
         if "surface_tension_conservative" in r:
             lines.append(f"                   {pm('surface_tension_conservative')}  (conservative forces only)")
+    if not r["error_bars_converged"]:
+        lines.append("  warning: some block-averaged error bars had not levelled off (run longer for "
+                     "trustworthy errors)")
     return "\n".join(lines)

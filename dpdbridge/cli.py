@@ -37,14 +37,10 @@ def _run_overrides(args):
     return o
 
 
-def _same_physics(a, b):
-    """Two resolved scenes describe the same run, up to its length and thread count."""
-    def strip(s):
-        s = {k: dict(v) for k, v in s.items()}
-        s["run"].pop("steps")
-        s["run"].pop("threads")
-        return s
-    return strip(a) == strip(b)
+def _changed_keys(a, b):
+    """The keys in which two resolved scenes differ, other than a run's length and threads."""
+    return [f"{sec}.{k}" for sec in a for k in a[sec]
+            if (sec, k) not in (("run", "steps"), ("run", "threads")) and a[sec][k] != b[sec].get(k)]
 
 
 def cmd_run(args):
@@ -53,6 +49,8 @@ def cmd_run(args):
     overrides = _run_overrides(args)
     if args.resume:
         path = Path(args.resume)
+        if args.output and Path(args.output) != path:
+            raise CLIError(f"-o {args.output}: a resumed run goes on in its own file ({path}); leave out -o")
         with output.open_run(path) as h5:
             stored_text = h5["parameters"].attrs["scene"]
         stored = scenes.parse(stored_text, origin=f"{path}:/parameters/scene")
@@ -60,8 +58,9 @@ def cmd_run(args):
             scene = _load_scene(args.scene, overrides)
         else:
             scene = scenes.parse(stored_text, origin=f"{path}:/parameters/scene", overrides=overrides)
-        if not _same_physics(scene, stored):
-            raise CLIError(f"--resume {path}: the scene differs from the one stored in the run "
+        changed = _changed_keys(scene, stored)
+        if changed:
+            raise CLIError(f"--resume {path}: {', '.join(changed)} differ(s) from the scene stored in the run "
                            "(only run.steps and run.threads may change)")
     else:
         if not args.scene:
@@ -184,6 +183,12 @@ def main(argv=None):
     except KeyboardInterrupt:
         print("dpdbridge: interrupted", file=sys.stderr)
         return 130
+    except Exception as e:  # a bug or an unforeseen input: one line, the traceback with --debug
+        if debug:
+            raise
+        print(f"dpdbridge: internal error: {type(e).__name__}: {e} (rerun with --debug for the traceback)",
+              file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":

@@ -108,9 +108,11 @@ class ForceField:
         if st.force is None or st.force.shape != st.pos.shape:
             st.force = np.empty_like(st.pos)
         vel = st.vel if vel_dissipative is None else vel_dissipative
-        kernels.pair_forces(st.pos, vel, st.species, st.tag, nl.count, nl.index, self.box,
-                            self.half, self.A, f.r_c, rho, f.B, f.r_d, thermo, self.key,
-                            st.step, st.force, virial)
+        args = (st.pos, vel, st.species, st.tag, nl.count, nl.index, self.box, self.half, self.A, f.r_c, rho, f.B,
+                f.r_d, thermo, self.key, st.step)
+        kernels.pair_forces(*args, st.force)
+        if virial is not None:
+            kernels.pair_virial(*args, virial)
         if self.gravity is not None:
             st.force += self.gravity
 

@@ -97,59 +97,80 @@ def local_density(pos, count, index, box, half, r_d, kernel, rho):
         rho[i] = norm * s
 
 
+@njit(cache=True, inline="always")
+def _pair_scalar(pos, vel, species, tag, i, j, box, half, A, rc2, inv_rc, rho, B, inv_rd, thermo, key, step):
+    """(inside, r, dx, dy, dz, f_conservative, f_thermostat) of the pair (i, j): the force
+    on i is (f_c + f_t) (dx, dy, dz) / r.  The one formula of the model's pair force."""
+    dx, dy, dz = _separation(pos, i, j, box, half)
+    r2 = dx * dx + dy * dy + dz * dz
+    if r2 >= rc2:
+        return False, 0.0, dx, dy, dz, 0.0, 0.0
+    r = math.sqrt(r2)
+    wc = 1.0 - r * inv_rc
+    fc = A[species[i], species[j]] * wc
+    if rho is not None:
+        wd = 1.0 - r * inv_rd
+        if wd > 0.0:
+            fc += B * (rho[i] + rho[j]) * wd
+    ft = 0.0
+    if thermo is not None:
+        ev = ((vel[i, 0] - vel[j, 0]) * dx + (vel[i, 1] - vel[j, 1]) * dy + (vel[i, 2] - vel[j, 2]) * dz) / r
+        xi = pair_xi(key, step, tag[i], tag[j])
+        ft = wc * (thermo[1] * thermo[2] * xi - thermo[0] * wc * ev)
+    return True, r, dx, dy, dz, fc, ft
+
+
 @njit(cache=True, parallel=True, fastmath=FASTMATH)
 def pair_forces(pos, vel, species, tag, count, index, box, half, A, r_c,
-                rho, B, r_d, thermo, key, step, force, virial):
+                rho, B, r_d, thermo, key, step, force):
     """Pair forces of the MDPD model, written into force [n, 3].
 
     rho : [n] local densities, or None for plain DPD (no many-body term).
     thermo : [gamma, sigma, 1/sqrt(dt)] or None for no dissipative and random force;
         vel is the velocity the dissipative force sees (the predicted one in MVV).
     key, step : keys of the pair random numbers (see rng.pair_xi).
-    virial : [n, 12] or None; if given, each particle's half of the pair virial
-        sum_j r_ij (x) F_ij / 2 is added to it: columns 0-5 the conservative forces,
-        6-11 the dissipative and random ones, each as xx, yy, zz, xy, xz, yz.
     """
-    n = pos.shape[0]
     rc2 = r_c * r_c
     inv_rc = 1.0 / r_c
     inv_rd = 1.0 / r_d
-    for i in prange(n):
-        si = species[i]
+    for i in prange(pos.shape[0]):
         fx = 0.0
         fy = 0.0
         fz = 0.0
         for k in range(count[i]):
-            j = index[i, k]
-            dx, dy, dz = _separation(pos, i, j, box, half)
-            r2 = dx * dx + dy * dy + dz * dz
-            if r2 >= rc2:
-                continue
-            r = math.sqrt(r2)
-            inv_r = 1.0 / r
-            wc = 1.0 - r * inv_rc
-            f = A[si, species[j]] * wc
-            if rho is not None:
-                wd = 1.0 - r * inv_rd
-                if wd > 0.0:
-                    f += B * (rho[i] + rho[j]) * wd
-            if virial is not None:
-                _add_outer(virial, i, 0, 0.5 * f * r, dx * inv_r, dy * inv_r, dz * inv_r)
-            if thermo is not None:
-                ev = ((vel[i, 0] - vel[j, 0]) * dx + (vel[i, 1] - vel[j, 1]) * dy
-                      + (vel[i, 2] - vel[j, 2]) * dz) * inv_r
-                xi = pair_xi(key, step, tag[i], tag[j])
-                ft = wc * (thermo[1] * thermo[2] * xi - thermo[0] * wc * ev)
-                f += ft
-                if virial is not None:
-                    _add_outer(virial, i, 6, 0.5 * ft * r, dx * inv_r, dy * inv_r, dz * inv_r)
-            f *= inv_r
-            fx += f * dx
-            fy += f * dy
-            fz += f * dz
+            inside, r, dx, dy, dz, fc, ft = _pair_scalar(pos, vel, species, tag, i, index[i, k], box, half, A, rc2,
+                                                         inv_rc, rho, B, inv_rd, thermo, key, step)
+            if inside:
+                f = (fc + ft) / r
+                fx += f * dx
+                fy += f * dy
+                fz += f * dz
         force[i, 0] = fx
         force[i, 1] = fy
         force[i, 2] = fz
+
+
+@njit(cache=True, parallel=True, fastmath=FASTMATH)
+def pair_virial(pos, vel, species, tag, count, index, box, half, A, r_c,
+                rho, B, r_d, thermo, key, step, virial):
+    """Each particle's half of the pair virial sum_j r_ij (x) F_ij / 2, added to
+    virial [n, 12]: columns 0-5 from the conservative forces, 6-11 from the dissipative
+    and random ones, each as xx, yy, zz, xy, xz, yz.  Same arguments as pair_forces.
+
+    A pass of its own, on sampling steps only: folding it into pair_forces would change
+    how the force sums round, and so make the trajectory depend on what is sampled.
+    """
+    rc2 = r_c * r_c
+    inv_rc = 1.0 / r_c
+    inv_rd = 1.0 / r_d
+    for i in prange(pos.shape[0]):
+        for k in range(count[i]):
+            inside, r, dx, dy, dz, fc, ft = _pair_scalar(pos, vel, species, tag, i, index[i, k], box, half, A, rc2,
+                                                         inv_rc, rho, B, inv_rd, thermo, key, step)
+            if inside:
+                _add_outer(virial, i, 0, 0.5 * fc * r, dx / r, dy / r, dz / r)
+                if thermo is not None:
+                    _add_outer(virial, i, 6, 0.5 * ft * r, dx / r, dy / r, dz / r)
 
 
 @njit(cache=True, parallel=True, fastmath=FASTMATH)

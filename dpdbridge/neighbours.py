@@ -158,7 +158,8 @@ def cell_grid(box, rlist, periodic):
 
     Raises ValueError naming the axis when the box is too small for the interaction range.
     """
-    ncell = np.floor(np.asarray(box, dtype=float) / rlist).astype(np.int64)
+    # the small tolerance makes a box of exactly 3 (r_c + skin) pass, as the scene check does
+    ncell = np.floor(np.asarray(box, dtype=float) / rlist * (1 + 1e-12)).astype(np.int64)
     for d, axis in enumerate("xyz"):
         if periodic[d] and ncell[d] < 3:
             raise ValueError(

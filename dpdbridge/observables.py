@@ -20,10 +20,13 @@ class Observable:
 
 
 class Temperature(Observable):
+    """Kinetic temperature of the motion relative to the centre of mass, over 3N - 3
+    degrees of freedom (a flow of the whole liquid, as under gravity, is not heat)."""
+
     name = "temperature"
 
     def sample(self, sim, virial):
-        v = sim.state.vel
+        v = sim.state.vel - sim.state.vel.mean(axis=0)
         return float(np.einsum("ij,ij->", v, v)) / (3 * v.shape[0] - 3)
 
 

@@ -2,7 +2,8 @@
 
     /h5md                       version, creator, author
     /parameters                 attrs: scene (resolved TOML), effects (JSON list), version,
-                                seed, integrator, rng_counter (last step written)
+                                seed, integrator; dataset rng_counter (the last step written:
+                                the counter of the pair random numbers)
     /observables/<name>/{step,time,value}   flat names, appended block by block
     /particles/all/box          edges, boundary
     /particles/all/{position,velocity,force,list_reference,id,species}/{step,time,value}
@@ -16,6 +17,7 @@ flushed together with it.  A resumed run drops samples taken after its last vali
 checkpoint and appends from there.
 """
 
+import fcntl
 import json
 import os
 from pathlib import Path
@@ -48,20 +50,36 @@ def _append(ds, rows):
     ds[n:] = rows
 
 
+def _lock(path):
+    """Hold an exclusive lock on PATH.lock while a process writes PATH.  The lock goes
+    with the process, even when it is killed; a stale lock file is harmless."""
+    lock = open(f"{path}.lock", "a+")
+    try:
+        fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        lock.close()
+        raise OutputError(f"{path}: another dpdbridge process is writing it; wait for it or stop it first") from None
+    return lock
+
+
 class RunFile:
     """Writer of one run's file.  `create` starts a new file, `reopen` continues one."""
 
-    def __init__(self, h5, observables, dt):
+    def __init__(self, h5, observables, dt, lock):
         self.h5 = h5
         self.dt = dt
         self.observables = observables
         self.buffer = {o.name: ([], []) for o in observables}
+        self.lock = lock
+        self.last_step = None
 
     @classmethod
     def create(cls, path, scene_text, effects, seed, integrator, n, box, observables, shapes, dt, species_names):
+        lock = _lock(path)
         try:
             h5 = h5py.File(path, "w", libver="latest")
         except OSError as e:
+            lock.close()
             raise OutputError(f"{path}: cannot create the output file ({e})") from None
         h5md = h5.create_group("h5md")
         h5md.attrs["version"] = np.array([1, 1])
@@ -69,8 +87,11 @@ class RunFile:
         h5md.create_group("author").attrs["name"] = "dpdbridge user"
         par = h5.create_group("parameters")
         par.attrs.update({"scene": scene_text, "effects": json.dumps(effects), "version": __version__,
-                          "seed": int(seed), "integrator": integrator, "rng_counter": 0,
+                          "seed": int(seed), "integrator": integrator,
                           "species_names": json.dumps(list(species_names))})
+        # a dataset, not an attribute: SWMR allows writing a dataset in place, while
+        # rewriting an attribute recreates it in /parameters' header
+        par.create_dataset("rng_counter", data=np.zeros(1, dtype=np.int64))
         obs = h5.create_group("observables")
         for o, shape in zip(observables, shapes):
             g = obs.create_group(o.name)
@@ -89,10 +110,11 @@ class RunFile:
             shape, dtype = _FRAME_SHAPES.get(name, ((3,), np.float64))
             _appendable(g, "value", (n,) + shape, dtype, 1)
         h5.swmr_mode = True
-        return cls(h5, observables, dt)
+        return cls(h5, observables, dt, lock)
 
     @classmethod
     def reopen(cls, path, observables, dt, at_step):
+        lock = _lock(path)
         try:
             h5 = h5py.File(path, "r+", libver="latest")
         except OSError as e:
@@ -110,7 +132,9 @@ class RunFile:
             for k in ("step", "time", "value"):
                 h5["particles/all"][name][k].resize(frames, axis=0)
         h5.swmr_mode = True
-        return cls(h5, observables, dt)
+        out = cls(h5, observables, dt, lock)
+        out.last_step = at_step
+        return out
 
     def record(self, step, values):
         for o, v in zip(self.observables, values):
@@ -124,6 +148,9 @@ class RunFile:
         The values go first and are flushed before any `step` entry is written, so a
         process killed at any point leaves no step entry whose data is not on disk.
         """
+        if st.step == self.last_step:
+            return
+        self.last_step = st.step
         obs = self.h5["observables"]
         pending = []
         for o in self.observables:
@@ -142,11 +169,12 @@ class RunFile:
         self.h5.flush()
         for ds, rows in pending:
             _append(ds, rows)
-        self.h5["parameters"].attrs["rng_counter"] = st.step
+        self.h5["parameters/rng_counter"][0] = st.step
         self.h5.flush()
 
     def close(self):
         self.h5.close()
+        self.lock.close()
 
 
 def _recover(path):

@@ -1,6 +1,6 @@
 """Counter-based random numbers for pair forces.
 
-Each pair draw is a pure function of (seed, step, stream, tag_i, tag_j) with the tags
+Each pair draw is a pure function of (seed, step, tag_i, tag_j) with the tags
 ordered (min, max): the same number is produced whichever particle of the pair asks for
 it, on whichever thread, at whatever point of a run it is asked.  There is no generator
 state to save or to race on; resuming a run needs only the seed and the step.

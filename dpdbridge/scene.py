@@ -7,6 +7,7 @@ the single source of the key reference in ``inputs/README.md`` (`reference_markd
 """
 
 import copy
+import math
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
@@ -32,7 +33,7 @@ class Key:
 
 
 OBSERVABLES = {
-    "temperature": "kinetic temperature sum m v^2 / (3N - 3)",
+    "temperature": "kinetic temperature sum m (v - v_cm)^2 / (3N - 3)",
     "pressure_tensor": "P_xx, P_yy, P_zz, P_xy, P_xz, P_yz: kinetic plus pair virial (all pair forces) over V",
     "pressure_tensor_conservative": "the same with only the conservative pair forces in the virial",
     "potential_energy": "total potential energy (Warren kernel or B = 0 only)",
@@ -120,15 +121,17 @@ def _check_value(name, key, v):
     for x in values:
         if key.choices and x not in key.choices:
             raise SceneError(f"{name}: {x!r} is not one of {', '.join(map(repr, key.choices))}")
-        if key.kind in ("float", "int", "list[float]"):
+        if key.kind in ("float", "int", "list[float]", "A"):
+            if not math.isfinite(x):
+                raise SceneError(f"{name}: must be finite, got {x!r}")
+            if key.kind == "int" and not abs(x) < 2 ** 62:
+                raise SceneError(f"{name}: must be below 2**62, got {x!r}")
             if key.positive and not x > 0:
                 raise SceneError(f"{name}: must be > 0, got {x!r}")
             if key.low is not None and not x >= key.low:
                 raise SceneError(f"{name}: must be >= {key.low:g}, got {x!r}")
             if key.high is not None and not x <= key.high:
                 raise SceneError(f"{name}: must be <= {key.high:g}, got {x!r}")
-            if not np.isfinite(x):
-                raise SceneError(f"{name}: must be finite, got {x!r}")
 
 
 def parse_override(text):
@@ -252,14 +255,20 @@ def _check_relations(scene):
         if box["size"][d] < 3 * rlist:
             raise SceneError(f"box.size: L{axis} = {box['size'][d]:g} is too small for the cutoff: "
                              f"needs >= 3 (r_c + run.skin) = {3 * rlist:g}")
+    filled = float(np.prod(box["size"]))
     if geo["kind"] == "slab":
         t = geo["thickness"]
         if t is None:
             raise SceneError("geometry.thickness: required for geometry.kind = 'slab'")
-        if t >= box["size"][2]:
-            raise SceneError(f"geometry.thickness: must be < Lz = {box['size'][2]:g}, got {t:g}")
+        gap = 2 * rlist
+        if t > box["size"][2] - gap:
+            raise SceneError(f"geometry.thickness: must leave a vapour gap of at least 2 (r_c + run.skin) = {gap:g}: "
+                             f"at most Lz - {gap:g} = {box['size'][2] - gap:g}, got {t:g}")
+        filled *= t / box["size"][2]
     elif geo["thickness"] is not None:
         raise SceneError(f"geometry.thickness: only for geometry.kind = 'slab', not {geo['kind']!r}")
+    if round(geo["density"] * filled) < 2:
+        raise SceneError(f"geometry.density: {geo['density']:g} puts fewer than 2 particles in the box")
     if run["equilibration"] >= run["steps"]:
         raise SceneError(f"run.equilibration: must be < run.steps ({run['steps']}), got {run['equilibration']}")
     if "potential_energy" in out["observables"] and fl["B"] != 0 and fl["density_kernel"] == "lucy":
@@ -317,3 +326,16 @@ def reference_markdown():
     for name, doc in OBSERVABLES.items():
         out.append(f"- `{name}`: {doc}")
     return "\n".join(out) + "\n"
+
+
+def update_readme(path):
+    """Rewrite the key reference at the end of inputs/README.md from SCHEMA."""
+    path = Path(path)
+    text = path.read_text()
+    head = text[:text.index("## Key reference\n")]
+    path.write_text(head + "## Key reference\n\n" + reference_markdown())
+
+
+if __name__ == "__main__":  # python -m dpdbridge.scene inputs/README.md
+    import sys
+    update_readme(sys.argv[1])

@@ -104,7 +104,7 @@ class Simulation:
             self.step()
 
 
-def _interrupt_flag():
+def _interrupt_flag():  # a handler that only raises a flag, so a step is never cut in half
     flag = {"stop": False}
 
     def handler(signum, frame):
@@ -116,7 +116,8 @@ def _interrupt_flag():
 def run(scene, path, total_steps, resume=False, quiet=False, log=print):
     """Run `scene` up to `total_steps`, writing `path`; with resume=True continue `path`.
 
-    Returns the Simulation.  SIGINT ends the run after the current step, with a checkpoint.
+    Returns the Simulation.  SIGINT and SIGTERM end the run after the current step, with a
+    checkpoint.
     """
     from tqdm import tqdm
 
@@ -127,6 +128,10 @@ def run(scene, path, total_steps, resume=False, quiet=False, log=print):
         state = State(pos=np.ascontiguousarray(pos), vel=np.ascontiguousarray(vel), species=species, tag=tag,
                       force=np.ascontiguousarray(force), step=step)
         sim = Simulation(scene, state, list_reference=ref)
+        sim.interrupted = False
+        if step >= total_steps:
+            log(f"{path} is already at step {step} (>= {total_steps}): nothing to run; raise --steps to go on")
+            return sim
         out = output.RunFile.reopen(path, sim.observables, scene["run"]["dt"], step)
         log(f"resuming {path} at step {step} of {total_steps}")
     else:
@@ -143,7 +148,7 @@ def run(scene, path, total_steps, resume=False, quiet=False, log=print):
         log(f"  - {e}")
     every_ckpt = scene["output"]["checkpoint"]
     flag, handler = _interrupt_flag()
-    old = signal.signal(signal.SIGINT, handler)
+    old = {sig: signal.signal(sig, handler) for sig in (signal.SIGINT, signal.SIGTERM)}
     bar = tqdm(total=total_steps, initial=st.step, unit="step", disable=quiet, file=sys.stderr,
                smoothing=0.1, mininterval=0.5, dynamic_ncols=True)
     try:
@@ -162,7 +167,8 @@ def run(scene, path, total_steps, resume=False, quiet=False, log=print):
             log(f"interrupted at step {st.step}: checkpoint written; continue with --resume {path}")
     finally:
         bar.close()
-        signal.signal(signal.SIGINT, old)
+        for sig, h in old.items():
+            signal.signal(sig, h)
         out.close()
     sim.interrupted = flag["stop"]
     return sim

@@ -75,4 +75,4 @@ def test_resume_with_a_different_scene_is_refused(tmp_path, capsys):
     assert cli.main(["run", str(scene), "-o", str(part), "--steps", "40", "--quiet"]) == 0
     rc = cli.main(["run", str(scene), "--resume", str(part), "--set", "run.dt=0.005", "--steps", "60", "--quiet"])
     err = capsys.readouterr().err.strip().splitlines()
-    assert rc == 2 and len(err) == 1 and "differs" in err[0]
+    assert rc == 2 and len(err) == 1 and "run.dt differ" in err[0]

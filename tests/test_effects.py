@@ -62,9 +62,9 @@ def test_kernel_without_thermostat_contains_no_random_number_generator():
     common = (st.pos, st.vel, st.species, st.tag, nl.count, nl.index, ff.box, ff.half, ff.A, 1.0, rho, 25.0,
               0.75)
     mixer = str(int(_M1) - 2 ** 64)  # the SplitMix64 multiplier as LLVM prints it (signed)
-    without = _llvm_of_fresh_compile(kernels.pair_forces.py_func, *common, None, ff.key, 0, out, None)
+    without = _llvm_of_fresh_compile(kernels.pair_forces.py_func, *common, None, ff.key, 0, out)
     with_thermo = _llvm_of_fresh_compile(kernels.pair_forces.py_func, *common, np.array([4.5, 3.0, 10.0]), ff.key,
-                                         0, out, None)
+                                         0, out)
     assert mixer in with_thermo
     assert mixer not in without
 

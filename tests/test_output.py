@@ -31,7 +31,7 @@ def test_slab_run_layout_and_analysis(tmp_path, capsys):
     with h5py.File(out, "r") as h5:
         assert list(h5["h5md"].attrs["version"]) == [1, 1]
         par = h5["parameters"].attrs
-        assert "[fluid]" in par["scene"] and par["seed"] == 1 and par["rng_counter"] == 200
+        assert "[fluid]" in par["scene"] and par["seed"] == 1 and h5["parameters/rng_counter"][0] == 200
         assert json.loads(par["effects"])
         for name in ("temperature", "pressure_tensor", "density_profile_z"):
             g = h5["observables"][name]

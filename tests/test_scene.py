@@ -34,6 +34,15 @@ BAD = [
     (GOOD + "[fluid]\nr_d = 1.5\n", "fluid.r_d: must be <= fluid.r_c"),
     (GOOD + "[geometry]\nkind = 'slab'\n", "geometry.thickness: required"),
     (GOOD + "[output]\nobservables = ['temperature', 'entropy']\n", "'entropy' is not one of"),
+    (GOOD + "[fluid]\nB = -25.0\n", "fluid.B: must be >= 0"),
+    (GOOD + "[fluid]\nr_d = 0.0\n", "fluid.r_d: must be > 0"),
+    (GOOD + "[fluid]\nr_d = -0.5\n", "fluid.r_d: must be > 0"),
+    (GOOD + "[fluid]\nA = nan\n", "fluid.A: must be finite"),
+    (GOOD + "[fluid]\nB = inf\n", "fluid.B: must be finite"),
+    (GOOD + "[geometry]\ndensity = 0.001\n", "fewer than 2 particles"),
+    (GOOD.replace("steps = 10", "steps = 10\nseed = 99999999999999999999"), "run.seed: must be below 2**62"),
+    (GOOD.replace("[5.0, 5.0, 5.0]", "[5.0, 5.0, 8.0]") + "[geometry]\nkind = 'slab'\nthickness = 7.0\n",
+     "must leave a vapour gap"),
 ]
 
 
@@ -88,7 +97,7 @@ def test_resolved_scene_round_trips_through_its_text():
 
 def test_every_key_is_documented_in_inputs_readme():
     text = (ROOT / "inputs" / "README.md").read_text()
-    assert scenes.reference_markdown() in text, "inputs/README.md is stale: regenerate its key reference"
+    assert scenes.reference_markdown() in text, "inputs/README.md is stale: python -m dpdbridge.scene inputs/README.md"
 
 
 @pytest.mark.parametrize("name", ["bulk.toml", "slab.toml"])
