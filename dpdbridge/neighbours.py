@@ -24,7 +24,7 @@ from .kernels import FASTMATH
 @njit(cache=True)
 def _cell_coords(pos, box, ncell):
     n = pos.shape[0]
-    cc = np.empty((n, 3), dtype=np.int64)
+    cc = np.empty((n, 3), dtype=np.int32)
     for i in range(n):
         for d in range(3):
             c = int(pos[i, d] / box[d] * ncell[d])
@@ -206,8 +206,8 @@ class NeighbourList:
         cell_start, members = _bin_cells(cc, self.ncell)
         cell_of = (cc[:, 0] * self.ncell[1] + cc[:, 1]) * self.ncell[2] + cc[:, 2]
         if self.index is None or self.index.shape[0] != n:
-            # rows a quarter longer than those of a uniform liquid; grown on overflow
-            self.index = np.empty((n, int(1.25 * self._mean_row(n)) + 16), dtype=np.int32)
+            # rows 15 % longer than those of a uniform liquid; grown on overflow
+            self.index = np.empty((n, int(1.15 * self._mean_row(n)) + 12), dtype=np.int32)
             self.count = np.empty(n, dtype=np.int64)
         while True:
             _scan(pos, self.box, self.half, cell_of, self.stencil, cell_start, members, self.r_list ** 2,
@@ -235,7 +235,7 @@ class NeighbourList:
         self.slab_start, self.slab_members = _bin_cells(np.stack([xslab, zero, zero], axis=1),
                                                         np.array([nslab, 1, 1]))
         if getattr(self, "sweep_index", None) is None or self.sweep_index.shape[0] != n:
-            self.sweep_index = np.empty((n, int(0.65 * self._mean_row(n)) + 16), dtype=np.int32)
+            self.sweep_index = np.empty((n, int(0.58 * self._mean_row(n)) + 12), dtype=np.int32)
             self.sweep_count = np.empty(n, dtype=np.int64)
         while True:
             kernels.sweep_rows(xslab, self.count, self.index, nslab, bool(self.periodic[0]), self.sweep_count,
