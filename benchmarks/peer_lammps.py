@@ -34,7 +34,7 @@ def lammps_env(venv):
 
 
 def lammps_rate(venv, work, n, ranks, nsteps):
-    """katom-step/s * 1000 from the 'Performance:' line of a timed in.mdpd_bulk run."""
+    """Particle-steps/s from the 'Performance:' line (k- or Matom-step/s) of a timed in.mdpd_bulk run."""
     env = lammps_env(venv)
     if not (work / f"bulk_{n}.data").exists():
         subprocess.run(["lmp", "-in", str(HERE / "in.mdpd_bulk_prep"), "-var", "N", str(n), "-var", "neq", "500",
@@ -44,10 +44,10 @@ def lammps_rate(venv, work, n, ranks, nsteps):
     if ranks > 1:
         cmd = ["mpirun", "-np", str(ranks)] + cmd
     out = subprocess.run(cmd, cwd=work, env=env, check=True, capture_output=True, text=True).stdout
-    m = re.search(r"Performance:.*?([\d.]+) katom-step/s", out)
+    m = re.search(r"Performance:.*?([\d.]+) ([kM])atom-step/s", out)
     if not m:
         raise RuntimeError("no Performance line in LAMMPS output:\n" + out[-2000:])
-    return float(m.group(1)) * 1e3
+    return float(m.group(1)) * (1e3 if m.group(2) == "k" else 1e6)
 
 
 def main(argv=None):

@@ -1,10 +1,11 @@
-"""`dpdbridge bench`: throughput and memory of the periodic bulk liquid.
+"""`dpdbridge bench`: throughput and memory of the periodic bulk liquid, and (--profile)
+the cost of each kernel of the step.
 
 Builds a bulk liquid of the default model at rho = 6.05 with N particles, relaxes it
 briefly, then times repeated chunks of steps and reports the median particle-steps per
 second (machines are shared and noisy: the median of several chunks, not one timing).
 Peak memory is the growth of the process's peak resident set over what it held before
-the system was built, per particle.
+the system was built (after compilation), per particle.
 """
 
 import platform
@@ -40,15 +41,70 @@ observables = []
     return scenes.parse(text, origin="bench")
 
 
+def _status_bytes(field):
+    with open("/proc/self/status") as f:
+        for line in f:
+            if line.startswith(field + ":"):
+                return int(line.split()[1]) * 1024
+    raise OSError(field)
+
+
+def _reset_peak_rss():
+    """Start the peak-memory count afresh (Linux: clear_refs 5 resets VmHWM), so that
+    compilation before the measurement does not hide it.  Returns the resident size."""
+    try:
+        with open("/proc/self/clear_refs", "w") as f:
+            f.write("5")
+        return _status_bytes("VmRSS")
+    except OSError:
+        return _peak_rss_bytes()
+
+
 def _peak_rss_bytes():
-    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+    try:
+        return _status_bytes("VmHWM")
+    except OSError:
+        return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
 
 
-def run(n, threads, kernel="warren", steps=0, integrator="shardlow", chunks=5, relax=50):
+def kernel_profile(sim, repeats=10):
+    """Median ns per particle of one call of each kernel of the step, on the current state."""
+    from . import kernels
+
+    st, nl, ff, f = sim.state, sim.neighbours, sim.forcefield, sim.fluid
+    rho = np.empty(st.n)
+    force = np.empty_like(st.pos)
+    vel = st.vel.copy()
+    thermo = np.array([f.gamma, f.sigma, 10.0])
+    common = (st.pos, st.vel, st.species, st.tag, nl.count, nl.index, ff.box, ff.half, ff.A, f.r_c)
+    calls = {
+        "neighbour_list_build": lambda: nl.build(st.pos),
+        "density_pass": lambda: kernels.local_density(st.pos, nl.count, nl.index, ff.box, ff.half, f.r_d,
+                                                      ff.kernel_id, rho),
+        "pair_forces": lambda: kernels.pair_forces(*common, rho, f.B, f.r_d, None, ff.key, 1, force),
+        "pair_forces_with_thermostat": lambda: kernels.pair_forces(*common, rho, f.B, f.r_d, thermo, ff.key, 1,
+                                                                   force),
+    }
+    if nl.sweep:
+        calls["shardlow_sweep"] = lambda: kernels.ou_sweep(nl, st.pos, vel, st.tag, f.r_c, f.gamma, f.kT, 0.01,
+                                                           ff.key, 1)
+    out = {}
+    for name, call in calls.items():
+        call()
+        times = []
+        for _ in range(repeats):
+            t = time.perf_counter()
+            call()
+            times.append(time.perf_counter() - t)
+        out[name] = float(np.median(times)) / st.n * 1e9
+    return out
+
+
+def run(n, threads, kernel="warren", steps=0, integrator="shardlow", chunks=5, relax=50, profile=False):
     threads = set_threads(threads)
-    warm = Simulation(bench_scene(min(n, 2000), kernel, integrator, threads))
+    warm = Simulation(bench_scene(500, kernel, integrator, threads))
     warm.advance(3)  # compile every kernel before anything is timed or measured
-    rss0 = _peak_rss_bytes()
+    rss0 = _reset_peak_rss()
     sim = Simulation(bench_scene(n, kernel, integrator, threads))
     n = sim.state.n
     sim.advance(relax)
@@ -65,7 +121,7 @@ def run(n, threads, kernel="warren", steps=0, integrator="shardlow", chunks=5, r
         sim.advance(per_chunk)
         rates.append(n * per_chunk / (time.perf_counter() - t))
     peak = _peak_rss_bytes()
-    return {
+    result = {
         "particles": n,
         "threads": threads,
         "kernel": kernel,
@@ -74,16 +130,22 @@ def run(n, threads, kernel="warren", steps=0, integrator="shardlow", chunks=5, r
         "particle_steps_per_s": float(np.median(rates)),
         "particle_steps_per_s_chunks": [float(r) for r in rates],
         "neighbour_builds_per_step": (sim.neighbours.builds - builds0) / (per_chunk * chunks),
-        "neighbours_per_particle": sim.neighbours.index.size / n,
+        "neighbours_per_particle": sim.neighbours.pairs() / n,
         "peak_rss_bytes": peak,
         "bytes_per_particle": (peak - rss0) / n,
         "numba": numba.__version__,
         "cpu": platform.processor() or platform.machine(),
     }
+    if profile:
+        result["ns_per_particle"] = kernel_profile(sim)
+    return result
 
 
 def format_result(r):
-    return (f"{r['particles']} particles, {r['threads']} thread(s), {r['kernel']} kernel, {r['integrator']}: "
+    lines = [f"{r['particles']} particles, {r['threads']} thread(s), {r['kernel']} kernel, {r['integrator']}: "
             f"{r['particle_steps_per_s'] / 1e6:.3f} M particle-steps/s (median of {len(r['particle_steps_per_s_chunks'])} "
             f"chunks, {r['steps']} steps), {r['bytes_per_particle']:.0f} B/particle peak memory, "
-            f"{r['neighbour_builds_per_step']:.2f} list builds/step")
+            f"{r['neighbour_builds_per_step']:.2f} list builds/step"]
+    for name, ns in r.get("ns_per_particle", {}).items():
+        lines.append(f"  {name:28s} {ns:8.0f} ns/particle per call")
+    return "\n".join(lines)

@@ -114,7 +114,7 @@ def cmd_analyze(args):
 def cmd_bench(args):
     from . import bench
 
-    result = bench.run(args.particles, args.threads, args.kernel, args.steps, args.integrator)
+    result = bench.run(args.particles, args.threads, args.kernel, args.steps, args.integrator, profile=args.profile)
     if args.json:
         print(json.dumps(result, indent=2))
     else:
@@ -158,6 +158,7 @@ def build_parser():
     b.add_argument("--kernel", choices=("warren", "lucy"), default="warren")
     b.add_argument("--integrator", choices=("shardlow", "mvv"), default="shardlow")
     b.add_argument("--steps", type=int, default=0, help="timed steps (default: about 10 s of work)")
+    b.add_argument("--profile", action="store_true", help="also time each kernel of the step (ns/particle)")
     b.add_argument("--json", action="store_true")
     b.set_defaults(func=cmd_bench)
 

@@ -155,3 +155,76 @@ def test_pair_virial_of_two_particles():
     np.testing.assert_allclose(total[:6], r * fc * outer, rtol=1e-12, atol=1e-14)
     np.testing.assert_allclose(total[:6] + total[6:], r * f_all * outer, rtol=1e-12, atol=1e-14)
     assert np.abs(total[6:]).max() > 1e-3
+
+
+def _two_in_one_slab(r=0.4):
+    e = np.array([1.0, 0.5, -0.3]) / np.linalg.norm([1.0, 0.5, -0.3])
+    pos = np.array([[0.3, 3.0, 3.0], [0.3, 3.0, 3.0] - r * e])  # i = 0, j = 1; r_ij = r e
+    pos[:, 0] += 0.6  # both in x-slab 0 of the 4 (width 1.5)
+    return pos, e
+
+
+@pytest.mark.parametrize("kT", [0.0, 1.0])
+def test_shardlow_pair_update_is_the_exact_ornstein_uhlenbeck_step(kT):
+    """Relative velocity q = e.(v_i - v_j) of two unit masses: q' = q a + sqrt(2 kT (1 - a^2)) xi,
+    a = exp(-2 gamma w_c^2 dt), split equally between the two; the impulse virial is
+    r (q' - q)/(2 dt) e (x) e."""
+    r, gamma, dt, step = 0.4, 4.5, 0.01, 7
+    pos, e = _two_in_one_slab(r)
+    vel = np.array([[0.4, -0.2, 0.1], [-0.3, 0.5, 0.2]])
+    nl = NeighbourList(BOX, [True] * 3, 1.0, 0.3, sweep=True)
+    nl.build(pos)
+    key = seed_key(2)
+    v = vel.copy()
+    virial = np.zeros((2, 12))
+    kernels.ou_sweep(nl, pos, v, np.array([0, 1]), 1.0, gamma, kT, dt, key, step, virial)
+    q = e @ (vel[0] - vel[1])
+    a = math.exp(-2 * gamma * (1 - r) ** 2 * dt)
+    q_new = q * a + math.sqrt(2 * kT * (1 - a * a)) * pair_xi(key, step, 0, 1)
+    h = 0.5 * (q_new - q)
+    np.testing.assert_allclose(v[0], vel[0] + h * e, rtol=1e-13, atol=1e-15)
+    np.testing.assert_allclose(v[1], vel[1] - h * e, rtol=1e-13, atol=1e-15)
+    outer = np.array([e[0] * e[0], e[1] * e[1], e[2] * e[2], e[0] * e[1], e[0] * e[2], e[1] * e[2]])
+    np.testing.assert_allclose(virial.sum(axis=0)[6:], r * h / dt * outer, rtol=1e-12, atol=1e-15)
+    assert np.all(virial[:, :6] == 0)
+
+
+@pytest.mark.parametrize("box_x", [4.0, 5.3, 6.0, 9.2])
+def test_shardlow_sweep_visits_every_pair_once_and_colours_are_disjoint(box_x):
+    """Even, odd and 3-slab boxes; particles moved by up to skin/2 after the build (many
+    across the periodic x boundary), as between two rebuilds."""
+    box = np.array([box_x, 4.5, 4.5])
+    rng = np.random.default_rng(8)
+    n = int(6 * box.prod())
+    pos0 = rng.random((n, 3)) * box
+    nl = NeighbourList(box, [True] * 3, 1.0, 0.3, sweep=True)
+    nl.build(pos0)
+    step = rng.normal(size=(n, 3))
+    step *= 0.15 * rng.random((n, 1)) / np.linalg.norm(step, axis=1, keepdims=True)
+    pos = np.mod(pos0 + step, box)
+
+    def sep(i, j):
+        d = pos[i] - pos[j]
+        return np.linalg.norm(d - box * np.rint(d / box))
+
+    visited = []
+    for tasks in nl.sweep_colours:
+        touched = []
+        for s in tasks:
+            mine = set()
+            for m in range(nl.slab_start[s], nl.slab_start[s + 1]):
+                i = nl.slab_members[m]
+                mine.add(i)
+                for j in nl.sweep_index[i, :nl.sweep_count[i]]:
+                    if sep(i, j) < 1.0:
+                        visited.append((min(i, j), max(i, j)))
+                        mine.add(int(j))
+            touched.append(mine)
+        for a in range(len(touched)):
+            for b in range(a + 1, len(touched)):
+                assert not touched[a] & touched[b], "two slabs of one colour touch the same particle"
+    d = pos[:, None, :] - pos[None, :, :]
+    d -= box * np.rint(d / box)
+    close = np.argwhere(np.triu((d ** 2).sum(-1) < 1.0, k=1))
+    assert len(visited) == len(set(visited)), "a pair was updated twice"
+    assert set(visited) == {(int(i), int(j)) for i, j in close}

@@ -52,3 +52,15 @@ def test_slab_run_layout_and_analysis(tmp_path, capsys):
     assert 4.0 < r["liquid_density"] < 8.0
     assert r["vapour_density"] < 0.5
     assert np.isfinite(r["surface_tension"]) and r["surface_tension_err"] > 0
+
+
+def test_bench_reports_throughput_memory_and_kernel_costs():
+    """In a process of its own: peak memory is a lifetime figure of the process."""
+    import subprocess
+    import sys
+    out = subprocess.run([sys.executable, "-m", "dpdbridge.cli", "bench", "--particles", "2000", "--steps", "10",
+                          "--profile", "--json"], check=True, capture_output=True, text=True).stdout
+    r = json.loads(out)
+    assert r["particles"] == 2000 and r["particle_steps_per_s"] > 0 and r["bytes_per_particle"] > 0
+    assert set(r["ns_per_particle"]) >= {"neighbour_list_build", "density_pass", "pair_forces", "shardlow_sweep"}
+    assert all(v > 0 for v in r["ns_per_particle"].values())
