@@ -29,10 +29,11 @@ def _series(h5, name, discard):
     return steps[keep], values[keep]
 
 
-def _estimate(x, flags=None):
+def _estimate(x, flags, key):
+    """Block-averaged (mean, err) of x; notes in flags when the error had not levelled off."""
     b = block_average(x)
-    if flags is not None:
-        flags.append(b.converged)
+    if not b.converged:
+        flags.append(key)
     return b.mean, b.err
 
 
@@ -79,11 +80,11 @@ def analyze(path, discard=0):
            "dt": scene["run"]["dt"], "integrator": scene["run"]["integrator"],
            "density_kernel": scene["fluid"]["density_kernel"]}
     nan = float("nan")
-    flags = []  # whether each block-averaged error bar levelled off
-    res["temperature"], res["temperature_err"] = _estimate(temp, flags) if temp is not None and temp.size else (nan, nan)
+    flags = []  # the quantities whose block-averaged error bar had not levelled off
+    res["temperature"], res["temperature_err"] = _estimate(temp, flags, "temperature") if temp is not None and temp.size else (nan, nan)
     res["samples"] = int(temp.size) if temp is not None else 0
     if ptens is not None and ptens.size:
-        res["pressure"], res["pressure_err"] = _estimate(ptens[:, :3].mean(axis=1), flags)
+        res["pressure"], res["pressure_err"] = _estimate(ptens[:, :3].mean(axis=1), flags, "pressure")
     else:
         res["pressure"] = res["pressure_err"] = nan
     res["surface_tension"] = res["surface_tension_err"] = nan
@@ -94,17 +95,19 @@ def analyze(path, discard=0):
     else:
         for key, p in (("surface_tension", ptens), ("surface_tension_conservative", ptens_c)):
             if p is not None and p.size:
-                res[key], res[key + "_err"] = _estimate(surface_tension_series(p, box[2]), flags)
+                res[key], res[key + "_err"] = _estimate(surface_tension_series(p, box[2]), flags, key)
         if prof is not None and prof.size:
             bin_width = box[2] / prof.shape[1]
             plateau, vapour, edges = slab_regions(prof.mean(axis=0), bin_width)
-            res["liquid_density"], res["liquid_density_err"] = _estimate(prof[:, plateau].mean(axis=1), flags)
+            res["liquid_density"], res["liquid_density_err"] = _estimate(prof[:, plateau].mean(axis=1), flags,
+                                                                          "liquid_density")
             if vapour.any():
-                res["vapour_density"], res["vapour_density_err"] = _estimate(prof[:, vapour].mean(axis=1), flags)
+                res["vapour_density"], res["vapour_density_err"] = _estimate(prof[:, vapour].mean(axis=1), flags,
+                                                                                  "vapour_density")
             res["film_edges"] = [float(e) for e in edges]
         else:
             res["liquid_density"] = res["liquid_density_err"] = nan
-    res["error_bars_converged"] = bool(flags) and all(flags)
+    res["unconverged_error_bars"] = flags
     return res
 
 
@@ -126,7 +129,7 @@ def format_summary(r):
                   f"  surface tension  {pm('surface_tension')}  (all pair forces in the virial)"]
         if "surface_tension_conservative" in r:
             lines.append(f"                   {pm('surface_tension_conservative')}  (conservative forces only)")
-    if not r["error_bars_converged"]:
-        lines.append("  warning: some block-averaged error bars had not levelled off (run longer for "
-                     "trustworthy errors)")
+    if r["unconverged_error_bars"]:
+        lines.append(f"  note: the error bar of {', '.join(r['unconverged_error_bars'])} had not levelled off "
+                     "with block length (rare events, or a run too short): treat it as a lower bound")
     return "\n".join(lines)

@@ -54,13 +54,16 @@ def main(argv=None):
         simulation.run(scene, path, scene["run"]["steps"], quiet=True, log=lambda m: None)
         wall = time.perf_counter() - t0
         r = liquid.analyze(path)
-        keys = ("liquid_density", "vapour_density", "temperature", "surface_tension", "pressure")
+        keys = ("liquid_density", "vapour_density", "temperature", "surface_tension", "surface_tension_conservative",
+                "pressure")
         results[name] = {k: r[k] for k in keys} | {k + "_err": r[k + "_err"] for k in keys}
         results[name] |= {"steps": args.steps, "wall_s": wall, "particles": r["particles"]}
         summary.write_text(json.dumps(results, indent=2))
         print(f"{name:16s} rho_l {r['liquid_density']:.4f} +- {r['liquid_density_err']:.4f}  "
               f"rho_v {r['vapour_density']:.2g}  T {r['temperature']:.4f} +- {r['temperature_err']:.4f}  "
-              f"gamma_s {r['surface_tension']:.3f} +- {r['surface_tension_err']:.3f}  ({wall:.0f} s)", flush=True)
+              f"gamma_s {r['surface_tension']:.3f} +- {r['surface_tension_err']:.3f} "
+              f"(conservative virial {r['surface_tension_conservative']:.3f} +- "
+              f"{r['surface_tension_conservative_err']:.3f})  ({wall:.0f} s)", flush=True)
 
 
 if __name__ == "__main__":
