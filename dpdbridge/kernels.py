@@ -36,8 +36,10 @@ from numba import njit, prange
 from .rng import pair_xi
 
 # Floating-point reassociation lets LLVM vectorise the neighbour loops (2-3x faster);
-# no-NaN/no-inf assumptions are left out so that a blow-up still shows as NaN.
-FASTMATH = {"nsz", "arcp", "contract", "reassoc"}
+# no-NaN/no-inf assumptions are left out so that a blow-up still shows as NaN.  So is
+# "contract": numba's in-memory JIT and its on-disk cache fuse multiply-adds
+# differently, and a run compiled afresh would not match its resume from the cache.
+FASTMATH = {"nsz", "arcp", "reassoc"}
 
 WARREN = 0
 LUCY = 1

@@ -206,8 +206,8 @@ class NeighbourList:
         cell_start, members = _bin_cells(cc, self.ncell)
         cell_of = (cc[:, 0] * self.ncell[1] + cc[:, 1]) * self.ncell[2] + cc[:, 2]
         if self.index is None or self.index.shape[0] != n:
-            # rows 15 % longer than those of a uniform liquid; grown on overflow
-            self.index = np.empty((n, int(1.15 * self._mean_row(n)) + 12), dtype=np.int32)
+            # rows 30 % longer than those of a uniform liquid; grown on overflow
+            self.index = np.empty((n, int(1.3 * self._mean_row(n)) + 8), dtype=np.int32)
             self.count = np.empty(n, dtype=np.int64)
         while True:
             _scan(pos, self.box, self.half, cell_of, self.stencil, cell_start, members, self.r_list ** 2,
@@ -215,7 +215,7 @@ class NeighbourList:
             worst = int(self.count.max()) if n else 0
             if worst <= self.index.shape[1]:
                 break
-            self.index = np.empty((n, worst + worst // 4 + 8), dtype=np.int32)
+            self.index = np.empty((n, worst + worst // 8 + 4), dtype=np.int32)
         if self.sweep:
             self._build_sweep(cc, n)
         self.ref = np.array(pos, copy=True)
@@ -235,7 +235,7 @@ class NeighbourList:
         self.slab_start, self.slab_members = _bin_cells(np.stack([xslab, zero, zero], axis=1),
                                                         np.array([nslab, 1, 1]))
         if getattr(self, "sweep_index", None) is None or self.sweep_index.shape[0] != n:
-            self.sweep_index = np.empty((n, int(0.58 * self._mean_row(n)) + 12), dtype=np.int32)
+            self.sweep_index = np.empty((n, int(0.65 * self._mean_row(n)) + 8), dtype=np.int32)
             self.sweep_count = np.empty(n, dtype=np.int64)
         while True:
             kernels.sweep_rows(xslab, self.count, self.index, nslab, bool(self.periodic[0]), self.sweep_count,
@@ -243,7 +243,7 @@ class NeighbourList:
             worst = int(self.sweep_count.max()) if n else 0
             if worst <= self.sweep_index.shape[1]:
                 break
-            self.sweep_index = np.empty((n, worst + worst // 4 + 8), dtype=np.int32)
+            self.sweep_index = np.empty((n, worst + worst // 8 + 4), dtype=np.int32)
 
     def pairs(self):
         """Number of stored (directed) neighbour entries."""

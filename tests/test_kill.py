@@ -1,4 +1,8 @@
-"""A run killed with SIGKILL keeps every finished block and resumes bit for bit."""
+"""A run killed with SIGKILL keeps every finished block and resumes bit for bit.
+
+The killed run and its resume run in different processes, one of which may have compiled
+the kernels while the other loads them from numba's cache: the test also guards against
+the two code paths rounding differently (as they did with fused multiply-adds)."""
 
 import os
 import signal
