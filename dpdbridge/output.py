@@ -52,7 +52,8 @@ def _append(ds, rows):
 
 def _lock(path):
     """Hold an exclusive lock on PATH.lock while a process writes PATH.  The lock goes
-    with the process, even when it is killed; a stale lock file is harmless."""
+    with the process, even when it is killed (the file left behind is harmless and is
+    removed by the next writer's close)."""
     lock = open(f"{path}.lock", "a+")
     try:
         fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
@@ -174,6 +175,10 @@ class RunFile:
 
     def close(self):
         self.h5.close()
+        try:
+            os.unlink(self.lock.name)
+        except OSError:
+            pass
         self.lock.close()
 
 
