@@ -176,11 +176,16 @@ def main(argv=None):
             parser.print_help()
             return 2
         return args.func(args)
-    except (CLIError, scenes.SceneError, OutputError, RunError) as e:
+    except (CLIError, scenes.SceneError, OutputError) as e:
         if debug:
             raise
         print(f"dpdbridge: error: {e}", file=sys.stderr)
         return 2
+    except RunError as e:  # the run started and had to stop; its output keeps what it finished
+        if debug:
+            raise
+        print(f"dpdbridge: run stopped: {e}", file=sys.stderr)
+        return 3
     except KeyboardInterrupt:
         print("dpdbridge: interrupted", file=sys.stderr)
         return 130

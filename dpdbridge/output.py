@@ -143,6 +143,20 @@ class RunFile:
             steps.append(step)
             vals.append(v)
 
+    def flush_observables(self):
+        """Write the buffered samples alone (a run that failed: its state is not kept)."""
+        obs = self.h5["observables"]
+        for o in self.observables:
+            steps, vals = self.buffer[o.name]
+            if steps:
+                g = obs[o.name]
+                _append(g["value"], np.asarray(vals, dtype=np.float64))
+                _append(g["time"], np.asarray(steps, dtype=np.float64) * self.dt)
+                self.h5.flush()
+                _append(g["step"], np.asarray(steps, dtype=np.int64))
+            self.buffer[o.name] = ([], [])
+        self.h5.flush()
+
     def checkpoint(self, st, list_reference):
         """Append buffered samples and a frame of the state; flush.
 

@@ -76,7 +76,10 @@ SCHEMA = {
                           choices=("shardlow", "mvv")),
         "lambda": Key("float", 0.5, "Groot-Warren lambda (mvv only)", low=0.0, high=1.0),
         "skin": Key("float", 0.3, "neighbour-list skin", positive=True),
-        "equilibration": Key("int", 0, "steps before observables are sampled", low=0),
+        "equilibration": Key("int", 0, "steps before observables are sampled (and before the temperature "
+                             "is checked)", low=0),
+        "temperature_tolerance": Key("float", 0.2, "with a thermostat, a run stops when the kinetic temperature "
+                                     "leaves kT by more than this fraction", positive=True),
     },
     "output": {
         "every": Key("int", 10, "steps between observable samples", positive=True),

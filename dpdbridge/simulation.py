@@ -1,10 +1,12 @@
 """A run: the scene's terms assembled into a step, the loop, sampling and checkpoints."""
 
+import math
 import signal
 import sys
 
 import numba
 import numpy as np
+from numba import njit
 
 from . import build, output, scene as scenes
 from .forcefield import Fluid, ForceField, State
@@ -16,6 +18,37 @@ from .observables import make_observables
 # Steps between re-sorts of the particles into cell order: diffusion (D ~ 0.1 r_c^2/tau)
 # takes thousands of steps to scramble memory locality.
 REORDER_EVERY = 500
+
+
+# Health checks (Simulation.check_health): the temperature is checked only after this
+# many steps (and after run.equilibration), since a fresh lattice heats as it melts; a
+# local density above this multiple of the initial one is taken as a collapse (a liquid
+# at rho = 6.05 reaches about 5 at most).
+HEALTH_GRACE_STEPS = 100
+MAX_DENSITY_FACTOR = 2.5
+
+
+@njit(cache=True)
+def _health(vel, force):
+    """(all finite, max |v|^2, sum |v - v_cm|^2) in one pass."""
+    n = vel.shape[0]
+    finite = True
+    vmax2 = 0.0
+    s0 = 0.0
+    s1 = 0.0
+    s2 = 0.0
+    sq = 0.0
+    for i in range(n):
+        v2 = vel[i, 0] * vel[i, 0] + vel[i, 1] * vel[i, 1] + vel[i, 2] * vel[i, 2]
+        f2 = force[i, 0] * force[i, 0] + force[i, 1] * force[i, 1] + force[i, 2] * force[i, 2]
+        if not (math.isfinite(v2) and math.isfinite(f2)):
+            finite = False
+        vmax2 = max(vmax2, v2)
+        s0 += vel[i, 0]
+        s1 += vel[i, 1]
+        s2 += vel[i, 2]
+        sq += v2
+    return finite, vmax2, sq - (s0 * s0 + s1 * s1 + s2 * s2) / n
 
 
 class RunError(RuntimeError):
@@ -95,9 +128,41 @@ class Simulation:
         sampling = self.is_sampling_step(nxt) and self.observables
         virial = np.zeros((self.state.n, 12)) if sampling and self.needs_virial else None
         self.integrator.step(self.state, self.neighbours, virial)
+        self.check_health()
         if sampling:
             return [o.sample(self, virial) for o in self.observables]
         return None
+
+    def check_health(self):
+        """Stop with a RunError, saying what happened and what to change, when the step
+        just taken left non-finite numbers, moved a particle farther than the list skin,
+        heated the liquid beyond the tolerance, or packed particles beyond physical bounds.
+        A few passes over the arrays; the step itself costs hundreds of times more."""
+        st, run = self.state, self.scene["run"]
+        dt = run["dt"]
+        finite, vmax2, v2sum = _health(st.vel, st.force)
+        where = f"step {st.step}"
+        if not finite:
+            raise RunError(f"{where}: non-finite velocities or forces; the integration blew up: reduce run.dt "
+                           f"(now {dt:g}) to {dt / 2:g} or less")
+        disp = np.sqrt(vmax2) * dt
+        if disp > run["skin"]:
+            raise RunError(f"{where}: a particle moved {disp:.3g} in one step, more than the neighbour-list skin "
+                           f"({run['skin']:g}): the integration is unstable; reduce run.dt (now {dt:g}) to "
+                           f"{dt / 2:g} or less")
+        f = self.fluid
+        if f.thermostat and st.step > max(run["equilibration"], HEALTH_GRACE_STEPS):
+            T = v2sum / (3 * st.n - 3)
+            if abs(T / f.kT - 1.0) > run["temperature_tolerance"]:
+                raise RunError(f"{where}: kinetic temperature {T:.4g} is more than {100 * run['temperature_tolerance']:g} % "
+                               f"from kT = {f.kT:g} (run.temperature_tolerance): reduce run.dt (now {dt:g})")
+        if st.rho is not None:
+            bound = MAX_DENSITY_FACTOR * self.scene["geometry"]["density"]
+            rmax = float(st.rho.max())
+            if rmax > bound:
+                raise RunError(f"{where}: local density {rmax:.3g}, beyond {MAX_DENSITY_FACTOR:g} x "
+                               f"geometry.density = {bound:.3g}: particles are piling up; reduce run.dt "
+                               f"(now {dt:g}) or check the scene's A and B")
 
     def advance(self, nsteps):
         for _ in range(nsteps):
@@ -153,13 +218,14 @@ def run(scene, path, total_steps, resume=False, quiet=False, log=print):
                smoothing=0.1, mininterval=0.5, dynamic_ncols=True)
     try:
         while st.step < total_steps and not flag["stop"]:
-            values = sim.step()
+            try:
+                values = sim.step()
+            except RunError:
+                out.flush_observables()  # the samples of every finished step
+                raise
             if values is not None:
                 out.record(st.step, values)
             if st.step % every_ckpt == 0 or st.step == total_steps:
-                if not (np.isfinite(st.pos).all() and np.isfinite(st.vel).all()):
-                    raise RunError(f"non-finite positions or velocities by step {st.step}: the run is unstable; "
-                                   f"reduce run.dt (now {scene['run']['dt']:g})")
                 out.checkpoint(st, sim.neighbours.ref)
             bar.update(1)
         if flag["stop"]:
