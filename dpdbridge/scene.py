@@ -74,7 +74,8 @@ SCHEMA = {
         "integrator": Key("str", "shardlow", "'shardlow': velocity Verlet + exact pairwise thermostat sweep; "
                           "'mvv': Groot-Warren modified velocity Verlet (as LAMMPS fix mvv/dpd)",
                           choices=("shardlow", "mvv")),
-        "lambda": Key("float", 0.5, "Groot-Warren lambda (mvv only)", low=0.0, high=1.0),
+        "lambda": Key("float", None, "Groot-Warren lambda, 0.5 when not given (mvv only: an error with shardlow)",
+                      optional=True, low=0.0, high=1.0),
         "skin": Key("float", 0.3, "neighbour-list skin", positive=True),
         "equilibration": Key("int", 0, "steps before observables are sampled (and before the temperature "
                              "is checked)", low=0),
@@ -272,6 +273,10 @@ def _check_relations(scene):
         raise SceneError(f"geometry.thickness: only for geometry.kind = 'slab', not {geo['kind']!r}")
     if round(geo["density"] * filled) < 2:
         raise SceneError(f"geometry.density: {geo['density']:g} puts fewer than 2 particles in the box")
+    if run["integrator"] == "mvv" and run["lambda"] is None:
+        run["lambda"] = 0.5
+    elif run["integrator"] != "mvv" and run["lambda"] is not None:
+        raise SceneError(f"run.lambda: only used by run.integrator = 'mvv', not {run['integrator']!r}; leave it out")
     if run["equilibration"] >= run["steps"]:
         raise SceneError(f"run.equilibration: must be < run.steps ({run['steps']}), got {run['equilibration']}")
     if "potential_energy" in out["observables"] and fl["B"] != 0 and fl["density_kernel"] == "lucy":

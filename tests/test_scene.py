@@ -40,6 +40,7 @@ BAD = [
     (GOOD + "[fluid]\nA = nan\n", "fluid.A: must be finite"),
     (GOOD + "[fluid]\nB = inf\n", "fluid.B: must be finite"),
     (GOOD + "[geometry]\ndensity = 0.001\n", "fewer than 2 particles"),
+    (GOOD.replace("steps = 10", "steps = 10\nlambda = 0.65"), "run.lambda: only used by run.integrator = 'mvv'"),
     (GOOD.replace("steps = 10", "steps = 10\nseed = 99999999999999999999"), "run.seed: must be below 2**62"),
     (GOOD.replace("[5.0, 5.0, 5.0]", "[5.0, 5.0, 8.0]") + "[geometry]\nkind = 'slab'\nthickness = 7.0\n",
      "must leave a vapour gap"),
@@ -62,6 +63,9 @@ def test_set_overrides_and_bad_set(tmp_path, capsys):
     p.write_text(GOOD)
     s = scenes.parse(GOOD, overrides=["run.dt=0.005", "fluid.density_kernel=lucy"])
     assert s["run"]["dt"] == 0.005 and s["fluid"]["density_kernel"] == "lucy"
+    assert s["run"]["lambda"] is None
+    assert scenes.parse(GOOD, overrides=["run.integrator=mvv"])["run"]["lambda"] == 0.5
+    assert scenes.parse(GOOD, overrides=["run.integrator=mvv", "run.lambda=0.65"])["run"]["lambda"] == 0.65
     assert cli.main(["check", str(p), "--set", "run.dt"]) == 2
     assert "expected KEY=VALUE" in capsys.readouterr().err
 
