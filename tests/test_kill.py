@@ -74,3 +74,51 @@ def test_sigkill_keeps_finished_blocks_and_resumes_bit_for_bit(tmp_path):
         sa, va = output.read_observable(a, "temperature")
         sb, vb = output.read_observable(b, "temperature")
         assert np.array_equal(sa, sb) and np.array_equal(va, vb)
+
+
+CRASH_INSIDE_CHECKPOINT = """
+import os, sys
+from dpdbridge import cli, output
+real_append = output._append
+state = {{"step_appends": 0}}
+
+def append(ds, rows):
+    # die half-way through the step entries of the checkpoint at step {crash_step}, after
+    # its values were flushed to the file
+    if ds.name.endswith("/step") and "particles" in ds.name and rows[0] == {crash_step}:
+        state["step_appends"] += 1
+        if state["step_appends"] == 3:
+            os._exit(9)
+    real_append(ds, rows)
+
+output._append = append
+sys.exit(cli.main(["run", sys.argv[1], "-o", sys.argv[2], "--quiet"]))
+"""
+
+
+def test_death_inside_a_checkpoint_write_resumes_from_the_previous_one(tmp_path):
+    scene = tmp_path / "s.toml"
+    scene.write_text(SCENE.replace("steps = 1000000", "steps = 300"))
+    killed = tmp_path / "killed.h5"
+    script = tmp_path / "crash.py"
+    script.write_text(CRASH_INSIDE_CHECKPOINT.format(crash_step=90))
+    rc = subprocess.run([sys.executable, str(script), str(scene), str(killed)]).returncode
+    assert rc == 9
+    with output.open_run(killed) as h5:
+        assert output.read_last_frame(h5)[0] == 60  # the torn frame at 90 does not count
+        steps = {name: h5["particles/all"][name]["step"].shape[0] for name in ("position", "velocity", "force")}
+    assert set(steps.values()) == {3}, steps  # frames 0, 30, 60: nothing of the frame at 90 counts
+    with output.open_run(killed) as h5:
+        assert h5["particles/all/position/value"].shape[0] == 4  # its values were on disk
+    assert cli.main(["run", "--resume", str(killed), "--steps", "150", "--quiet"]) == 0
+    straight = tmp_path / "straight.h5"
+    assert cli.main(["run", str(scene), "-o", str(straight), "--steps", "150", "--quiet"]) == 0
+    with output.open_run(killed) as a, output.open_run(straight) as b:
+        fa, fb = output.read_last_frame(a), output.read_last_frame(b)
+        assert fa[0] == fb[0] == 150
+        for x, y in zip(fa[1:], fb[1:]):
+            assert np.array_equal(x, y)
+        assert np.array_equal(a["particles/all/position/step"][:], b["particles/all/position/step"][:])
+        sa, va = output.read_observable(a, "temperature")
+        sb, vb = output.read_observable(b, "temperature")
+        assert np.array_equal(sa, sb) and np.array_equal(va, vb)
