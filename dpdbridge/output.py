@@ -143,29 +143,8 @@ class RunFile:
             steps.append(step)
             vals.append(v)
 
-    def flush_observables(self):
-        """Write the buffered samples alone (a run that failed: its state is not kept)."""
-        obs = self.h5["observables"]
-        for o in self.observables:
-            steps, vals = self.buffer[o.name]
-            if steps:
-                g = obs[o.name]
-                _append(g["value"], np.asarray(vals, dtype=np.float64))
-                _append(g["time"], np.asarray(steps, dtype=np.float64) * self.dt)
-                self.h5.flush()
-                _append(g["step"], np.asarray(steps, dtype=np.int64))
-            self.buffer[o.name] = ([], [])
-        self.h5.flush()
-
-    def checkpoint(self, st, list_reference):
-        """Append buffered samples and a frame of the state; flush.
-
-        The values go first and are flushed before any `step` entry is written, so a
-        process killed at any point leaves no step entry whose data is not on disk.
-        """
-        if st.step == self.last_step:
-            return
-        self.last_step = st.step
+    def _append_samples(self):
+        """Append the buffered samples' values and times; return their pending step entries."""
         obs = self.h5["observables"]
         pending = []
         for o in self.observables:
@@ -176,16 +155,35 @@ class RunFile:
                 _append(g["time"], np.asarray(steps, dtype=np.float64) * self.dt)
                 pending.append((g["step"], np.asarray(steps, dtype=np.int64)))
             self.buffer[o.name] = ([], [])
+        return pending
+
+    def _commit(self, pending, last_step=None):
+        """Flush the values written so far, then write the step entries that make them
+        valid (and the RNG counter), then flush again: a process killed at any point
+        leaves no step entry whose data is not on disk."""
+        self.h5.flush()
+        for ds, rows in pending:
+            _append(ds, rows)
+        if last_step is not None:
+            self.h5["parameters/rng_counter"][0] = last_step
+        self.h5.flush()
+
+    def flush_observables(self):
+        """Write the buffered samples alone (a run that failed: its state is not kept)."""
+        self._commit(self._append_samples())
+
+    def checkpoint(self, st, list_reference):
+        """Append buffered samples and a frame of the state; flush (see _commit)."""
+        if st.step == self.last_step:
+            return
+        self.last_step = st.step
+        pending = self._append_samples()
         allp = self.h5["particles/all"]
         for name, arr in zip(_FRAME_ELEMENTS, (st.pos, st.vel, st.force, list_reference, st.tag, st.species)):
             _append(allp[name]["value"], arr[None])
             _append(allp[name]["time"], [st.step * self.dt])
             pending.append((allp[name]["step"], [st.step]))
-        self.h5.flush()
-        for ds, rows in pending:
-            _append(ds, rows)
-        self.h5["parameters/rng_counter"][0] = st.step
-        self.h5.flush()
+        self._commit(pending, st.step)
 
     def close(self):
         self.h5.close()
