@@ -94,17 +94,20 @@ class ForceField:
             out.append("gravity")
         return out
 
+    def local_density(self, pos, nl, out):
+        """The many-body density pass into out [n]; None (and no pass) for plain DPD."""
+        if not self.fluid.many_body:
+            return None
+        kernels.local_density(pos, nl.count, nl.index, self.box, self.half, self.fluid.r_d, self.kernel_id, out)
+        return out
+
     def compute(self, st, nl, vel_dissipative=None, thermo=None, virial=None):
         """Fill st.force at st.pos; thermo = [gamma, sigma, 1/sqrt(dt)] adds the DPD
         dissipative and random forces (seen with vel_dissipative) in the same pass."""
         f = self.fluid
-        rho = None
-        if f.many_body:
-            if st.rho is None or st.rho.shape[0] != st.n:
-                st.rho = np.empty(st.n)
-            kernels.local_density(st.pos, nl.count, nl.index, self.box, self.half,
-                                  f.r_d, self.kernel_id, st.rho)
-            rho = st.rho
+        if f.many_body and (st.rho is None or st.rho.shape[0] != st.n):
+            st.rho = np.empty(st.n)
+        rho = self.local_density(st.pos, nl, st.rho)
         if st.force is None or st.force.shape != st.pos.shape:
             st.force = np.empty_like(st.pos)
         vel = st.vel if vel_dissipative is None else vel_dissipative
@@ -119,11 +122,7 @@ class ForceField:
     def potential_energy(self, st, nl):
         """Total potential energy (Warren kernel or plain DPD only: see kernels)."""
         f = self.fluid
-        rho = None
-        if f.many_body:
-            rho = np.empty(st.n)
-            kernels.local_density(st.pos, nl.count, nl.index, self.box, self.half,
-                                  f.r_d, self.kernel_id, rho)
+        rho = self.local_density(st.pos, nl, np.empty(st.n) if f.many_body else None)
         u = kernels.potential_energy(st.pos, st.species, nl.count, nl.index, self.box,
                                      self.half, self.A, f.r_c, rho, f.B, f.r_d)
         if self.gravity is not None:
