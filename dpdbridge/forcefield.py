@@ -75,8 +75,9 @@ class State:
 class ForceField:
     """Computes forces from the terms the fluid needs, and nothing else."""
 
-    def __init__(self, fluid, box, periodic, seed):
+    def __init__(self, fluid, box, periodic, seed, walls=None):
         self.fluid = fluid
+        self.walls = walls  # solids.Walls or None
         self.box = np.asarray(box, dtype=np.float64)
         self.periodic = np.asarray(periodic, dtype=np.bool_)
         self.half = np.where(self.periodic, 0.5 * self.box, np.inf)
@@ -99,6 +100,8 @@ class ForceField:
         if not self.fluid.many_body:
             return None
         kernels.local_density(pos, nl.count, nl.index, self.box, self.half, self.fluid.r_d, self.kernel_id, out)
+        if self.walls is not None:  # wall rows list only fluid neighbours: add the wall-wall part
+            out[self.walls.n_fluid:] += self.walls.rho_static
         return out
 
     def compute(self, st, nl, vel_dissipative=None, thermo=None, virial=None):
@@ -117,7 +120,8 @@ class ForceField:
         if virial is not None:
             kernels.pair_virial(*args, virial)
         if self.gravity is not None:
-            st.force += self.gravity
+            nf = st.n if self.walls is None else self.walls.n_fluid
+            st.force[:nf] += self.gravity
 
     def potential_energy(self, st, nl):
         """Total potential energy (Warren kernel or plain DPD only: see kernels)."""

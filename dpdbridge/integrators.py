@@ -33,28 +33,34 @@ def _wrap(x, L, periodic):
 
 
 @njit(cache=True, parallel=True)
-def _kick_drift(pos, vel, force, dt, box, periodic):
-    """v += dt/2 F; x += dt v; wrap x into the box along periodic axes."""
+def _kick_drift(pos, vel, force, dt, box, periodic, n):
+    """v += dt/2 F; x += dt v; wrap x into the box along periodic axes; particles 0..n-1
+    (the fluid: wall particles, stored after it, are never integrated)."""
     h = 0.5 * dt
-    for i in prange(pos.shape[0]):
+    for i in prange(n):
         for d in range(3):
             vel[i, d] += h * force[i, d]
             pos[i, d] = _wrap(pos[i, d] + dt * vel[i, d], box[d], periodic[d])
 
 
 @njit(cache=True, parallel=True)
-def _kick(vel, force, h):
-    for i in prange(vel.shape[0]):
+def _kick(vel, force, h, n):
+    for i in prange(n):
         for d in range(3):
             vel[i, d] += h * force[i, d]
 
 
 @njit(cache=True, parallel=True)
-def _mvv_drift(pos, vel, force, vpred, dt, lam, box, periodic):
+def _mvv_drift(pos, vel, force, vpred, dt, lam, box, periodic, n):
     """LAMMPS fix mvv/dpd initial_integrate: v <- v + dt/2 F, x <- x + dt v,
-    predicted v~ = v_old + lambda dt F (written into vpred)."""
+    predicted v~ = v_old + lambda dt F (written into vpred), for particles 0..n-1; wall
+    particles beyond keep their velocity (vpred = vel)."""
     h = 0.5 * dt
     for i in prange(pos.shape[0]):
+        if i >= n:
+            for d in range(3):
+                vpred[i, d] = vel[i, d]
+            continue
         for d in range(3):
             vpred[i, d] = vel[i, d] + lam * dt * force[i, d]
             vel[i, d] += h * force[i, d]
@@ -75,15 +81,23 @@ class Shardlow:
         return ["integrator: velocity Verlet, NVE (gamma = 0: no thermostat)"]
 
     def step(self, st, nl, virial=None):
-        ff, f, dt = self.ff, self.ff.fluid, self.dt
+        """One step; returns the number of fluid particles left inside a solid (0)."""
+        ff, f, dt, walls = self.ff, self.ff.fluid, self.dt, self.ff.walls
+        n = st.n if walls is None else walls.n_fluid
         if f.thermostat:
             # pairs are taken from the list valid at the current positions
-            kernels.ou_sweep(nl, st.pos, st.vel, st.tag, f.r_c, f.gamma, f.kT, dt, ff.key, st.step, virial)
-        _kick_drift(st.pos, st.vel, st.force, dt, ff.box, ff.periodic)
+            if walls is None:
+                kernels.ou_sweep(nl, st.pos, st.vel, st.tag, f.r_c, f.gamma, f.kT, dt, ff.key, st.step, virial)
+            else:
+                kernels.ou_sweep(nl, st.pos, st.vel, st.tag, f.r_c, f.gamma, f.kT, dt, ff.key, st.step, virial,
+                                 walls.n_fluid, walls.impulse)
+        _kick_drift(st.pos, st.vel, st.force, dt, ff.box, ff.periodic, n)
+        stuck = 0 if walls is None else walls.after_drift(st, dt)
         st.step += 1
         nl.update(st.pos)
         ff.compute(st, nl, virial=virial)
-        _kick(st.vel, st.force, 0.5 * dt)
+        _kick(st.vel, st.force, 0.5 * dt, n)
+        return stuck
 
     def initial_forces(self, st, nl):
         self.ff.compute(st, nl)
@@ -110,11 +124,15 @@ class ModifiedVelocityVerlet:
         ff, dt = self.ff, self.dt
         if self._vpred is None or self._vpred.shape != st.vel.shape:
             self._vpred = np.empty_like(st.vel)
-        _mvv_drift(st.pos, st.vel, st.force, self._vpred, dt, self.lam, ff.box, ff.periodic)
+        walls = ff.walls
+        n = st.n if walls is None else walls.n_fluid
+        _mvv_drift(st.pos, st.vel, st.force, self._vpred, dt, self.lam, ff.box, ff.periodic, n)
+        stuck = 0 if walls is None else walls.after_drift(st, dt)
         st.step += 1
         nl.update(st.pos)
         ff.compute(st, nl, vel_dissipative=self._vpred, thermo=self.thermo, virial=virial)
-        _kick(st.vel, st.force, 0.5 * dt)
+        _kick(st.vel, st.force, 0.5 * dt, n)
+        return stuck
 
     def initial_forces(self, st, nl):
         ff = self.ff

@@ -176,6 +176,40 @@ def pair_virial(pos, vel, species, tag, count, index, box, half, A, r_c,
 
 
 @njit(cache=True, parallel=True, fastmath=FASTMATH)
+def rows_force_split(first, pos, vel, species, tag, count, index, box, half, A, r_c,
+                     rho, B, r_d, thermo, key, step, fcons, ftherm):
+    """The pair forces on particles first.. (the wall particles), conservative and
+    thermostat parts apart: fcons, ftherm [n - first, 3].  Same arguments as pair_forces."""
+    rc2 = r_c * r_c
+    inv_rc = 1.0 / r_c
+    inv_rd = 1.0 / r_d
+    for m in prange(pos.shape[0] - first):
+        i = first + m
+        cx = 0.0
+        cy = 0.0
+        cz = 0.0
+        tx = 0.0
+        ty = 0.0
+        tz = 0.0
+        for k in range(count[i]):
+            inside, r, dx, dy, dz, fc, ft = _pair_scalar(pos, vel, species, tag, i, index[i, k], box, half, A, rc2,
+                                                         inv_rc, rho, B, inv_rd, thermo, key, step)
+            if inside:
+                cx += fc / r * dx
+                cy += fc / r * dy
+                cz += fc / r * dz
+                tx += ft / r * dx
+                ty += ft / r * dy
+                tz += ft / r * dz
+        fcons[m, 0] = cx
+        fcons[m, 1] = cy
+        fcons[m, 2] = cz
+        ftherm[m, 0] = tx
+        ftherm[m, 1] = ty
+        ftherm[m, 2] = tz
+
+
+@njit(cache=True, parallel=True, fastmath=FASTMATH)
 def potential_energy(pos, species, count, index, box, half, A, r_c, rho, B, r_d):
     """U = sum_pairs A r_c w_c^2 / 2 + sum_i (pi B r_d^4 / 30) rho_i^2 (Warren kernel).
 
@@ -229,7 +263,7 @@ def sweep_rows(xslab, count, index, nslab, periodic_x, sweep_count, sweep_index)
 
 @njit(cache=True, parallel=True, fastmath=FASTMATH)
 def _ou_sweep_colour(tasks, slab_start, members, pos, vel, tag, sweep_count, sweep_index, box, half, r_c,
-                     gamma, kT, dt, key, step, virial):
+                     gamma, kT, dt, key, step, virial, solid_from, wall_impulse):
     rc2 = r_c * r_c
     inv_rc = 1.0 / r_c
     for t in prange(tasks.shape[0]):
@@ -255,8 +289,32 @@ def _ou_sweep_colour(tasks, slab_start, members, pos, vel, tag, sweep_count, swe
                 # relative velocity along e is an Ornstein-Uhlenbeck process of rate
                 # 2 gamma wc^2 (unit masses) and stationary variance 2 kT: solve it exactly
                 q = (vix - vel[j, 0]) * ex + (viy - vel[j, 1]) * ey + (viz - vel[j, 2]) * ez
-                a = math.exp(-2.0 * gamma * wc * wc * dt)
                 xi = pair_xi(key, step, tag[i], tag[j])
+                if solid_from is not None:
+                    if i >= solid_from or j >= solid_from:
+                        # a wall particle has infinite mass and moves with its solid:
+                        # q relaxes at rate gamma wc^2 to a stationary variance kT, and
+                        # only the fluid particle changes; the wall takes the opposite impulse
+                        a1 = math.exp(-gamma * wc * wc * dt)
+                        dq = q * (a1 - 1.0) + math.sqrt(kT * (1.0 - a1 * a1)) * xi
+                        if i >= solid_from:
+                            vel[j, 0] -= dq * ex
+                            vel[j, 1] -= dq * ey
+                            vel[j, 2] -= dq * ez
+                            if wall_impulse is not None:
+                                wall_impulse[i, 0] += dq * ex
+                                wall_impulse[i, 1] += dq * ey
+                                wall_impulse[i, 2] += dq * ez
+                        else:
+                            vix += dq * ex
+                            viy += dq * ey
+                            viz += dq * ez
+                            if wall_impulse is not None:
+                                wall_impulse[j, 0] -= dq * ex
+                                wall_impulse[j, 1] -= dq * ey
+                                wall_impulse[j, 2] -= dq * ez
+                        continue
+                a = math.exp(-2.0 * gamma * wc * wc * dt)
                 h = 0.5 * (q * (a - 1.0) + math.sqrt(2.0 * kT * (1.0 - a * a)) * xi)
                 vix += h * ex
                 viy += h * ey
@@ -286,7 +344,7 @@ def slab_colours(nslab, periodic_x):
     return [s[0::2], s[1::2]]
 
 
-def ou_sweep(nl, pos, vel, tag, r_c, gamma, kT, dt, key, step, virial=None):
+def ou_sweep(nl, pos, vel, tag, r_c, gamma, kT, dt, key, step, virial=None, solid_from=None, wall_impulse=None):
     """One Shardlow sweep: every pair's dissipative+random update over dt, in turn.
 
     The pair updates are applied one after another (each sees the velocities the previous
@@ -294,7 +352,11 @@ def ou_sweep(nl, pos, vel, tag, r_c, gamma, kT, dt, key, step, virial=None):
     by index, then neighbours by index.  Slabs of one colour run in parallel, touching
     disjoint particles, so the result does not depend on the thread count.  Conserves
     momentum pair by pair.  nl is a NeighbourList built with sweep=True.
+
+    solid_from : index of the first wall particle (walls are stored after the fluid), or
+        None without solids; wall_impulse [n, 3] (or None) accumulates the impulse each
+        wall particle takes from the fluid in this sweep.
     """
     for tasks in nl.sweep_colours:
         _ou_sweep_colour(tasks, nl.slab_start, nl.slab_members, pos, vel, tag, nl.sweep_count, nl.sweep_index,
-                         nl.box, nl.half, r_c, gamma, kT, dt, key, step, virial)
+                         nl.box, nl.half, r_c, gamma, kT, dt, key, step, virial, solid_from, wall_impulse)

@@ -93,9 +93,10 @@ def _stencils(ncell, periodic):
 
 
 @njit(cache=True, parallel=True, fastmath=FASTMATH)
-def _scan(pos, box, half, cell_of, stencil, cell_start, members, rlist2, count, index):
+def _scan(pos, box, half, cell_of, stencil, cell_start, members, rlist2, solid_from, count, index):
     """Write each particle's neighbours within rlist into its row of index [n, cap], in
-    the order of the cell stencil; count[i] is the row length (> cap: overflow)."""
+    the order of the cell stencil; count[i] is the row length (> cap: overflow).
+    solid_from: None, or the first wall particle: two wall particles are never paired."""
     n = pos.shape[0]
     cap = index.shape[1]
     # positions in cell order, so that the scan of a cell reads memory in sequence
@@ -135,7 +136,10 @@ def _scan(pos, box, half, cell_of, stencil, cell_start, members, rlist2, count, 
                 j = members[m]
                 if k < cap:
                     index[i, k] = j
-                k += (dx * dx + dy * dy + dz * dz < rlist2) & (j != i)
+                keep = (dx * dx + dy * dy + dz * dz < rlist2) & (j != i)
+                if solid_from is not None:
+                    keep &= (i < solid_from) | (j < solid_from)
+                k += keep
         count[i] = k
 
 
@@ -181,9 +185,12 @@ class NeighbourList:
     r_cut : float, interaction cutoff (r_c)
     skin : float, extra range; the list stays valid until a particle moves skin/2
     sweep : also keep the half rows of the Shardlow sweep (kernels.sweep_rows), by x-slab
+    solid_from : index of the first wall particle (walls stored after the fluid), or None:
+        pairs of two wall particles are left out
     """
 
-    def __init__(self, box, periodic, r_cut, skin, sweep=False):
+    def __init__(self, box, periodic, r_cut, skin, sweep=False, solid_from=None):
+        self.solid_from = solid_from
         self.box = np.asarray(box, dtype=np.float64)
         self.periodic = np.asarray(periodic, dtype=np.bool_)
         self.half = np.where(self.periodic, 0.5 * self.box, np.inf)
@@ -211,7 +218,7 @@ class NeighbourList:
             self.count = np.empty(n, dtype=np.int64)
         while True:
             _scan(pos, self.box, self.half, cell_of, self.stencil, cell_start, members, self.r_list ** 2,
-                  self.count, self.index)
+                  self.solid_from, self.count, self.index)
             worst = int(self.count.max()) if n else 0
             if worst <= self.index.shape[1]:
                 break
