@@ -1,0 +1,105 @@
+"""Contact angle of a droplet run (geometry.kind = 'droplet').
+
+The y-averaged density field `density_xz` (x centred on the liquid) is averaged over the
+sampled steps; the iso-density contour at `level` (half the liquid density by default, the
+liquid density being the median of the bins denser than 70 % of geometry.density) is
+fitted by a circle above the excluded layers next to the wall (analysis.contact_angle).
+The standard error comes from the scatter of the angles fitted to the mean fields of
+consecutive blocks of the run (blocks of equal length, each much longer than the
+relaxation of the interface: their fits are taken as independent); with fewer than
+`MIN_BLOCKS` usable blocks no error bar is claimed.
+"""
+
+import numpy as np
+
+from dpdbridge import output, scene as scenes
+
+from .contact_angle import fit_cap
+
+N_BLOCKS = 8
+MIN_BLOCKS = 4
+
+
+def _fit(x, z, field, z_wall, level, exclude):
+    try:
+        return fit_cap(x, z, field, z_wall, level, exclude)
+    except ValueError:
+        return None
+
+
+def analyze(path, discard=0, level=None, exclude=1.0, blocks=N_BLOCKS):
+    with output.open_run(path) as h5:
+        scene = scenes.parse(h5["parameters"].attrs["scene"], origin=f"{path}:/parameters/scene")
+        if scene["geometry"]["kind"] != "droplet":
+            raise ValueError(f"{path}: not a droplet run (geometry.kind = {scene['geometry']['kind']!r})")
+        if "density_xz" not in h5["observables"]:
+            raise ValueError(f"{path}: has no density_xz samples (add it to output.observables)")
+        steps, fields = output.read_observable(h5, "density_xz")
+        temps = output.read_observable(h5, "temperature")[1] if "temperature" in h5["observables"] else None
+    keep = steps >= discard
+    steps, fields = steps[keep], fields[keep]
+    if steps.size < 1:
+        raise ValueError(f"{path}: no density_xz samples after step {discard}")
+    Lx, _, Lz = scene["box"]["size"]
+    nx, nz = fields.shape[1:]
+    x = (np.arange(nx) + 0.5) * Lx / nx
+    z = (np.arange(nz) + 0.5) * Lz / nz
+    z_wall = scene["geometry"]["wall_thickness"]
+    mean = fields.mean(axis=0)
+    dense = mean[mean > 0.7 * scene["geometry"]["density"]]
+    rho_l = float(np.median(dense)) if dense.size else float("nan")
+    lev = 0.5 * rho_l if level is None else level
+    fit = _fit(x, z, mean, z_wall, lev, exclude)
+    wet = scene["fluid"]["solid_A"]["wall"]
+    res = {"kind": "droplet", "samples": int(steps.size), "first_step": int(steps[0]), "last_step": int(steps[-1]),
+           "A_sw": wet, "theta_requested": scene["wetting"]["theta"], "liquid_density": rho_l, "level": lev,
+           "exclude": exclude, "z_wall": z_wall, "converged": None, "contact_angle": float("nan"), "contact_angle_err": float("nan"),
+           "base_width": float("nan"), "height": float("nan"), "film": False,
+           "temperature": float(np.mean(temps)) if temps is not None and temps.size else float("nan")}
+    # a liquid that covers the whole wall has no contact line: complete wetting (within this box)
+    layer = mean[:, (z > z_wall) & (z < z_wall + 1.5)].mean(axis=1)
+    if np.all(layer > lev):
+        res.update(film=True, contact_angle=0.0, contact_angle_err=0.0, base_width=float(Lx))
+        return res
+    if fit is None:
+        return res
+    res.update(contact_angle=fit.contact_angle, base_width=fit.base_width, height=fit.height,
+               radius=fit.radius, fit_points=fit.points)
+    nb = min(blocks, steps.size)
+    thetas = []
+    for chunk in np.array_split(np.arange(steps.size), nb):
+        f = _fit(x, z, fields[chunk].mean(axis=0), z_wall, lev, exclude) if chunk.size else None
+        if f is not None:
+            thetas.append(f.contact_angle)
+    res["block_angles"] = [float(t) for t in thetas]
+    if len(thetas) >= MIN_BLOCKS:
+        res["contact_angle_err"] = float(np.std(thetas, ddof=1) / np.sqrt(len(thetas)))
+        # a droplet still spreading (or beading) shows as a drift between the halves of the run
+        a, b = np.array_split(np.array(thetas), 2)
+        se = np.hypot(a.std(ddof=1) / np.sqrt(a.size), b.std(ddof=1) / np.sqrt(b.size))
+        res["drift"] = float(b.mean() - a.mean())
+        res["converged"] = bool(abs(res["drift"]) <= 3 * se)
+    return res
+
+
+def format_summary(r):
+    lines = [f"droplet run: {r['samples']} density fields, steps {r['first_step']}..{r['last_step']}",
+             f"  A_sw = {r['A_sw']:g}" + (f" (from theta = {r['theta_requested']:g} deg)"
+                                          if r.get("theta_requested") is not None else ""),
+             f"  temperature = {r['temperature']:.4f}",
+             f"  liquid density = {r['liquid_density']:.3f}; contour level {r['level']:.3f}, "
+             f"fit above z = {r['z_wall'] + r['exclude']:g}"]
+    if r["film"]:
+        lines.append("  the liquid covers the whole wall: complete wetting in this box, contact angle 0")
+    elif np.isfinite(r["contact_angle"]):
+        err = r["contact_angle_err"]
+        e = f" +- {err:.2f}" if np.isfinite(err) else " (too few blocks for an error bar)"
+        lines.append(f"  contact angle = {r['contact_angle']:.2f}{e} deg (block fits: "
+                     f"{', '.join(f'{t:.1f}' for t in r.get('block_angles', []))})")
+        lines.append(f"  base width = {r['base_width']:.2f}, height = {r['height']:.2f}")
+        if r.get("converged") is False:
+            lines.append(f"  NOT CONVERGED: the angle drifts by {r['drift']:+.1f} deg between the halves of the run "
+                         "(the droplet is still spreading or beading): run longer")
+    else:
+        lines.append("  no cap could be fitted (no interface above the excluded layers)")
+    return "\n".join(lines)

@@ -1,0 +1,194 @@
+"""``dpdbridge calibrate``: measure theta(A_sw) with a sweep of droplet runs (CLI layer).
+
+Each A_sw is one run of the droplet scene (``inputs/droplet.toml`` by default) in its own
+process, one thread each, several at a time; a run that exists is resumed (or skipped when
+finished), so an interrupted sweep continues where it stopped.  Each run is analysed with
+`analysis.droplet`, and the table (calibration.dumps) and a PNG of theta against A_sw with
+the monotone PCHIP interpolant are written.
+"""
+
+import os
+import shlex
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from . import calibration, output, scene as scenes
+
+DEFAULT_A_SW = (-80.0, -70.0, -60.0, -52.0, -46.0, -40.0, -34.0, -28.0, -24.0, -20.0)
+
+
+def _progress(paths):
+    done = 0
+    for p in paths:
+        try:
+            with output.open_run(p) as h5:
+                done += int(h5["parameters/rng_counter"][0])
+        except Exception:  # not started yet, or being recovered
+            pass
+    return done
+
+
+def run_sweep(scene_path, overrides, a_values, workdir, jobs, steps, log):
+    """Run (or resume) one droplet run per A_sw; returns their output paths."""
+    from tqdm import tqdm
+
+    workdir.mkdir(parents=True, exist_ok=True)
+    exe = [sys.executable, "-m", "dpdbridge"]
+    todo, paths = [], []
+    for a in a_values:
+        path = workdir / f"A_sw_{a:+.2f}.h5"
+        paths.append(path)
+        cmd = exe + ["run", str(scene_path), "-o", str(path), "--threads", "1", "--quiet", "--steps", str(steps)]
+        for o in overrides:
+            cmd += ["--set", o]
+        cmd += ["--set", f"wetting.A_sw={a!r}"]
+        if path.exists():
+            with output.open_run(path) as h5:
+                if int(h5["parameters/rng_counter"][0]) >= steps:
+                    continue
+            cmd = exe + ["run", "--resume", str(path), "--threads", "1", "--quiet", "--steps", str(steps)]
+        todo.append((a, path, cmd))
+    total = steps * len(paths)
+    bar = tqdm(total=total, initial=_progress(paths), unit="step", desc=f"{len(paths)} droplet runs",
+               file=sys.stderr, dynamic_ncols=True)
+    running = []
+    env = dict(os.environ, NUMBA_NUM_THREADS="1")
+    failed = []
+    try:
+        while todo or running:
+            while todo and len(running) < jobs:
+                a, path, cmd = todo.pop(0)
+                log(f"start A_sw = {a:g}: {' '.join(shlex.quote(c) for c in cmd[2:])}")
+                running.append((a, path, subprocess.Popen(cmd, env=env, stderr=subprocess.PIPE, text=True)))
+            time.sleep(2.0)
+            for item in list(running):
+                a, path, proc = item
+                if proc.poll() is not None:
+                    running.remove(item)
+                    if proc.returncode != 0:
+                        failed.append((a, proc.stderr.read().strip().splitlines()[-1:] or ["?"]))
+            bar.n = _progress(paths)
+            bar.refresh()
+    finally:
+        for _, _, proc in running:
+            proc.terminate()
+        bar.close()
+    if failed:
+        raise RuntimeError("; ".join(f"A_sw = {a:g}: {msg[0]}" for a, msg in failed))
+    return paths
+
+
+def fit_table(results):
+    """Points for the table from droplet results sorted by A_sw: film runs (theta = 0) are
+    kept only for the least attractive one (a film at A_sw says theta = 0 there and below);
+    runs without a fitted angle, or whose angle still drifts (not converged), are dropped.
+    Raises ValueError if what is left is not monotone."""
+    rs = sorted(results, key=lambda r: r["A_sw"])
+    films = [r for r in rs if r["film"]]
+    keep = [films[-1]] if films else []
+    keep += [r for r in rs if not r["film"] and np.isfinite(r["contact_angle"]) and r.get("converged") is not False]
+    keep.sort(key=lambda r: r["A_sw"])
+    A = np.array([r["A_sw"] for r in keep])
+    th = np.array([r["contact_angle"] for r in keep])
+    err = np.array([r["contact_angle_err"] if np.isfinite(r["contact_angle_err"]) else 0.0 for r in keep])
+    bad = np.flatnonzero(np.diff(th) <= 0)
+    if bad.size:
+        k = bad[0]
+        raise ValueError(f"theta is not monotone in A_sw: {th[k]:.1f} deg at A_sw = {A[k]:g} and {th[k + 1]:.1f} "
+                         f"deg at A_sw = {A[k + 1]:g}; run longer (--steps) or drop a point")
+    return A, th, err
+
+
+def plot(A, th, err, fluid, path, title):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from scipy.interpolate import PchipInterpolator
+
+    fig, ax = plt.subplots(figsize=(6.4, 4.4), constrained_layout=True)
+    a = np.linspace(A.min(), A.max(), 300)
+    ax.plot(a, PchipInterpolator(A, th)(a), color="k", lw=1.5, label="PCHIP interpolant (the table)")
+    ax.errorbar(A, th, yerr=err, fmt="o", color="tab:blue", capsize=3, label="droplet runs (1 s.e.)")
+    A_ll = fluid["A"] if not isinstance(fluid["A"], dict) else None
+    if A_ll:
+        c = np.clip(2 * a / A_ll - 1, -1, 1)
+        ax.plot(a, np.degrees(np.arccos(c)), ls="--", color="0.5", lw=1,
+                label=r"first guess $\cos\theta = 2A_{sw}/A_{ll} - 1$")
+    ax.set_xlabel(r"$A_{sw}$ (wall-liquid amplitude)")
+    ax.set_ylabel(r"contact angle $\theta$ (deg)")
+    ax.set_ylim(0, 180)
+    ax.set_title(title, fontsize=9)
+    ax.legend(fontsize=8)
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+
+
+def main(args):
+    from analysis import droplet
+
+    log = (lambda m: None) if args.quiet else (lambda m: print(m, file=sys.stderr))
+    scene_path = Path(args.scene)
+    overrides = list(args.set or [])
+    scene = scenes.parse(scenes.load_text(scene_path), origin=str(scene_path),
+                         overrides=overrides + [("wetting", "A_sw", DEFAULT_A_SW[0])])
+    if scene["geometry"]["kind"] != "droplet":
+        raise scenes.SceneError(f"{scene_path}: calibrate needs a droplet scene, not {scene['geometry']['kind']!r}")
+    steps = args.steps or scene["run"]["steps"]
+    a_values = sorted(args.A_sw or DEFAULT_A_SW)
+    out = Path(args.out)
+    if out.suffix != ".toml":
+        raise scenes.SceneError(f"--out {out}: must end in .toml")
+    if not out.parent.exists():
+        raise scenes.SceneError(f"--out {out}: the folder {out.parent} does not exist")
+    workdir = Path(args.workdir) if args.workdir else out.with_suffix("").with_name(out.stem + "_runs")
+    t0 = time.time()
+    paths = run_sweep(scene_path, overrides, a_values, workdir, args.jobs, steps, log)
+    wall = time.time() - t0
+    results = [droplet.analyze(p, discard=scene["run"]["equilibration"]) for p in paths]
+    for r in results:
+        log(f"A_sw = {r['A_sw']:7.2f}: " + ("film (complete wetting)" if r["film"] else
+                                          f"theta = {r['contact_angle']:6.2f} +- {r['contact_angle_err']:.2f} deg")
+            + ("  (not converged: dropped)" if r.get("converged") is False else ""))
+    A, th, err = fit_table(results)
+    fl = scene["fluid"]
+    liquid = {k: fl[k] for k in calibration.LIQUID_KEYS}
+    liquid["density"] = scene["geometry"]["density"]
+    st = (args.surface_tension[0], args.surface_tension[1], args.surface_tension_source) \
+        if args.surface_tension else (float("nan"), float("nan"), "not given")
+    command = "dpdbridge calibrate " + " ".join(shlex.quote(a) for a in sys.argv[2:]) if len(sys.argv) > 2 else \
+        "dpdbridge calibrate"
+    cpu = 0.0
+    extra = {"runs_wall_seconds": round(wall, 1), "steps_per_run": steps, "runs": len(paths)}
+    drop = [r for r in results if r.get("converged") is False]
+    if drop:
+        # kept for the record: a spreading droplet's angle is an upper bound of the equilibrium one
+        extra["unconverged_A_sw"] = [r["A_sw"] for r in drop]
+        extra["unconverged_theta_last_block"] = [r["block_angles"][-1] for r in drop]
+    out.write_text(calibration.dumps(A, th, err, liquid, st, command.replace('"', "'"), extra))
+    png = out.with_suffix(".png")
+    plot(A, th, err, fl, png, f"{out.name}: {len(paths)} droplet runs of {steps} steps")
+    log(f"wrote {out} and {png} ({len(A)} points, theta {th.min():.1f}..{th.max():.1f} deg; sweep took "
+        f"{wall:.0f} s wall{'' if not cpu else f', {cpu:.0f} CPU-s'})")
+    return 0
+
+
+def add_parser(sub):
+    c = sub.add_parser("calibrate", help="contact angle against A_sw: a sweep of droplet runs")
+    c.add_argument("--out", required=True, metavar="TABLE.toml", help="table to write (and TABLE.png)")
+    c.add_argument("--scene", default=str(calibration.TABLE_DIR.parent / "droplet.toml"),
+                   help="droplet scene (default: inputs/droplet.toml)")
+    c.add_argument("--A-sw", dest="A_sw", type=float, nargs="+", help=f"values to run (default {DEFAULT_A_SW})")
+    c.add_argument("--steps", type=int, help="steps per run (default: the scene's run.steps)")
+    c.add_argument("--jobs", type=int, default=max(1, os.cpu_count() or 1), help="runs at a time (one thread each)")
+    c.add_argument("--workdir", help="where the runs go (default: TABLE_runs/ next to the table)")
+    c.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scene key in every run")
+    c.add_argument("--surface-tension", type=float, nargs=2, metavar=("VALUE", "ERR"),
+                   help="the liquid's measured surface tension, stored with the table")
+    c.add_argument("--surface-tension-source", default="given on the command line")
+    c.add_argument("--quiet", action="store_true")
+    c.set_defaults(func=main)
+    return c

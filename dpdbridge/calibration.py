@@ -1,0 +1,131 @@
+"""Contact-angle calibration tables: the measured theta(A_sw) of one liquid, and its inverse.
+
+A table (TOML, written by ``dpdbridge calibrate``) holds the liquid it was measured with,
+that liquid's surface tension, the command that made it, and the measured points::
+
+    command = "dpdbridge calibrate ..."
+    [liquid]        A, B, r_c, r_d, gamma, kT, density_kernel, density
+    [surface_tension]  value, err, source
+    [points]        A_sw = [...], theta = [...], theta_err = [...]   (degrees)
+
+theta rises monotonically as A_sw weakens (goes from -40 towards 0).  The inverse,
+A_sw(theta), is a monotone PCHIP interpolant through the points (Fritsch & Carlson,
+SIAM J. Numer. Anal. 17, 238, 1980), so it never overshoots between measured angles.
+"""
+
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+TABLE_DIR = Path(__file__).resolve().parents[1] / "inputs" / "calibration"
+
+# the liquid's keys a table must match (fluid.<key>)
+LIQUID_KEYS = ("A", "B", "r_c", "r_d", "gamma", "kT", "density_kernel")
+
+
+class CalibrationError(ValueError):
+    pass
+
+
+@dataclass(frozen=True)
+class Table:
+    path: str
+    A_sw: np.ndarray
+    theta: np.ndarray
+    theta_err: np.ndarray
+    liquid: dict
+    surface_tension: float
+    surface_tension_err: float
+    command: str
+
+    @property
+    def theta_range(self):
+        return float(self.theta.min()), float(self.theta.max())
+
+    def a_sw(self, theta):
+        """A_sw for a contact angle in degrees; outside the table's range a CalibrationError."""
+        from scipy.interpolate import PchipInterpolator
+
+        lo, hi = self.theta_range
+        if not lo <= theta <= hi:
+            raise CalibrationError(f"theta = {theta:g} deg is outside the calibrated range {lo:g}..{hi:g} deg "
+                                   f"of {self.path}")
+        order = np.argsort(self.theta)
+        return float(PchipInterpolator(self.theta[order], self.A_sw[order])(theta))
+
+    def theta_of(self, a_sw):
+        """The calibrated contact angle of A_sw (PCHIP through the points), degrees."""
+        from scipy.interpolate import PchipInterpolator
+
+        order = np.argsort(self.A_sw)
+        lo, hi = self.A_sw[order[0]], self.A_sw[order[-1]]
+        if not lo <= a_sw <= hi:
+            return float("nan")
+        return float(PchipInterpolator(self.A_sw[order], self.theta[order])(a_sw))
+
+    def check_liquid(self, fluid, key="wetting.calibration"):
+        """A CalibrationError naming the first fluid key that differs from the table's liquid."""
+        for k in LIQUID_KEYS:
+            mine, theirs = fluid[k], self.liquid.get(k)
+            if isinstance(mine, dict):
+                mine = sorted(mine.items())
+                theirs = sorted(theirs.items()) if isinstance(theirs, dict) else theirs
+            if mine != theirs and not (isinstance(mine, float) and isinstance(theirs, (int, float))
+                                       and abs(mine - theirs) <= 1e-12 * max(1.0, abs(mine))):
+                raise CalibrationError(f"{key}: {self.path} was measured with fluid.{k} = {theirs!r}, the scene "
+                                       f"has {mine!r}; calibrate this liquid (dpdbridge calibrate) or give A_sw")
+
+
+def find(name):
+    """Path of a table: a name in inputs/calibration/ or a path to a .toml file."""
+    p = Path(name)
+    if p.suffix == ".toml" or "/" in name:
+        return p
+    return TABLE_DIR / f"{name}.toml"
+
+
+def load(name):
+    path = find(name)
+    try:
+        raw = tomllib.loads(path.read_text())
+    except FileNotFoundError:
+        raise CalibrationError(f"wetting.calibration: no table {path}") from None
+    except tomllib.TOMLDecodeError as e:
+        raise CalibrationError(f"{path}: invalid TOML: {e}") from None
+    try:
+        pts = raw["points"]
+        A = np.asarray(pts["A_sw"], dtype=float)
+        th = np.asarray(pts["theta"], dtype=float)
+        err = np.asarray(pts.get("theta_err", np.zeros_like(th)), dtype=float)
+        st = raw.get("surface_tension", {})
+        table = Table(str(path), A, th, err, dict(raw["liquid"]), float(st.get("value", np.nan)),
+                      float(st.get("err", np.nan)), str(raw.get("command", "")))
+    except (KeyError, TypeError, ValueError) as e:
+        raise CalibrationError(f"{path}: not a calibration table ({e})") from None
+    if A.size < 2 or A.size != th.size or err.size != th.size:
+        raise CalibrationError(f"{path}: points.A_sw and points.theta need the same length, at least 2")
+    order = np.argsort(A)
+    if not np.all(np.diff(th[order]) > 0):
+        raise CalibrationError(f"{path}: theta must rise strictly as A_sw rises (a monotone table)")
+    return table
+
+
+def dumps(A_sw, theta, theta_err, liquid, surface_tension, command, extra=None):
+    """TOML text of a table."""
+    def fmt(xs, p):
+        return "[" + ", ".join(f"{x:.{p}f}" for x in xs) + "]"
+
+    lines = [f"# contact-angle calibration of a dpdbridge liquid; made by the command below",
+             f'command = "{command}"', ""]
+    lines.append("[liquid]")
+    for k, v in liquid.items():
+        lines.append(f"{k} = {v!r}" if not isinstance(v, str) else f'{k} = "{v}"')
+    lines.append("")
+    st_value, st_err, st_source = surface_tension
+    lines += ["[surface_tension]", f"value = {st_value!r}", f"err = {st_err!r}", f'source = "{st_source}"', ""]
+    lines += ["[points]", f"A_sw = {fmt(A_sw, 3)}", f"theta = {fmt(theta, 2)}", f"theta_err = {fmt(theta_err, 2)}"]
+    for k, v in (extra or {}).items():
+        lines.append(f"{k} = {fmt(v, 2) if isinstance(v, (list, np.ndarray)) else repr(v)}")
+    return "\n".join(lines) + "\n"
