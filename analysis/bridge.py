@@ -1,0 +1,495 @@
+"""Analysis of a liquid-bridge run against the seed paper's model (issue 5).
+
+A bridge run displaces the top pad in quasi-static u-steps and samples, during each
+step's sampling window, the force on both pads and the fluid density in the layer next
+to each pad's wetted face (binned along x).  Per u-step (stage) this module computes
+
+* the lateral force, block-averaged (Flyvbjerg-Petersen, :mod:`analysis.blocking`), with
+  four estimators: the antisymmetric ``F = (F_top - F_bottom)/2`` along x (the default:
+  the fluctuations common to both pads cancel), the full force on each pad, and the
+  antisymmetric conservative-only estimator;
+* ``F/(gamma L)``: divided by the measured liquid-vapour tension and by the length of
+  contact line normal to the motion (the strip width ``W`` for strip pads, i.e. the force
+  per unit width; the side ``L`` for square pads), the model's dimensionless force;
+* the four contact lines (``dpdbridge.contact.contact_lines`` on the stage's mean contact
+  density profile; the bottom pad spans ``[-L/2, L/2]``, the top pad ``[-L/2+u, L/2+u]``)
+  and each pad's wet fraction (wet length / L);
+* the measured regime bounds: the displacement where each pad's wet length starts to fall
+  (the paper's Fig. 4 criterion, :func:`wet_length_breakpoint`); ``u1_measured`` is the
+  first of the two, ``u2_measured`` the second;
+* the relative error of F at the model's ``u_max`` (the quantity of the paper's Table I).
+
+Input layout (written by the engine): ``/parameters`` attribute ``bridge`` (JSON: ``L``,
+``h``, ``width``, ``pad``, ``confinement``, ``theta_bottom``, ``theta_top``, ``theta_of``,
+``surface_tension`` (+ ``_err``), ``liquid_density``, ``contact_level``, ``x_edges``,
+optionally ``u_max_model``) and the time series ``/observables/<name>/{step,value}`` of
+``u``, ``stage``, ``gap``, ``force_top``, ``force_bottom`` (+ ``_conservative``) [n, 3]
+and ``contact_density_bottom``/``_top`` [n, nb], sampled in each u-step's window; the
+per-u ``qs_*`` summaries are not used except to drop an unfinished last u-step.
+
+Lengths in r_c, forces in kT/r_c, the surface tension in kT/r_c^2, angles in degrees in
+the result (the model takes radians).  The result of :func:`analyze` is JSON-ready:
+missing values are ``None``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from dpdbridge import output
+from dpdbridge.contact import contact_lines, wet_length
+
+from . import model
+from .blocking import block_average
+
+CONTACT_LINES = ("bottom_rear", "bottom_front", "top_rear", "top_front")
+PADS = ("bottom", "top")
+REQUIRED_KEYS = ("L", "h", "pad", "theta_bottom", "theta_top", "surface_tension", "x_edges")
+REQUIRED_SERIES = ("u", "stage", "force_top", "force_bottom",
+                   "contact_density_bottom", "contact_density_top")
+
+# A fall of the wet length is believed when it exceeds this many residual standard
+# deviations of the breakpoint fit (and the floor given by the caller).
+FALL_SIGMAS = 3.0
+# Floor of the detectable fall, as a fraction of the profile's bin width: the contact
+# lines are interpolated to well below one bin, not to arbitrarily small lengths.
+FALL_FLOOR_BINS = 0.5
+# u_max counts as reached when the largest u is within this fraction of it.
+UMAX_TOLERANCE = 1e-3
+
+
+# ------------------------------------------------------------------ breakpoint fit
+@dataclass(frozen=True)
+class Breakpoint:
+    """Fit of ``w(u) = c`` for ``u <= u_b``, ``c - s (u - u_b)`` beyond (``s >= 0``).
+
+    ``u_b`` is nan (and ``found`` False) when no fall is seen.  ``drop`` is the fitted
+    fall at the largest u, ``sigma`` the residual standard deviation, ``threshold`` the
+    fall that had to be exceeded.  Lengths in the unit of ``w``, ``u`` in its own.
+    """
+    u_b: float
+    plateau: float
+    slope: float
+    drop: float
+    sigma: float
+    threshold: float
+    found: bool
+
+
+def _fit_hinges(u, w, cand):
+    """Least squares of w = c - s max(u - ub, 0) for each candidate ub; s clipped at 0.
+    Returns (sse, c, s), each [len(cand)]."""
+    X = np.maximum(u[None, :] - cand[:, None], 0.0)          # [m, n]
+    n = u.size
+    sx, sxx = X.sum(1), (X * X).sum(1)
+    sw, sxw = w.sum(), (X * w[None, :]).sum(1)
+    det = n * sxx - sx * sx
+    with np.errstate(divide="ignore", invalid="ignore"):
+        c = (sxx * sw - sx * sxw) / det
+        b = (n * sxw - sx * sw) / det                          # w = c + b X, b = -s
+    flat = ~(det > 1e-12 * np.maximum(n * sxx, 1e-300)) | (b > 0)
+    c = np.where(flat, w.mean(), c)
+    s = np.where(flat, 0.0, -b)
+    r = w[None, :] - (c[:, None] - s[:, None] * X)
+    return (r * r).sum(1), c, s
+
+
+def wet_length_breakpoint(u, w, min_drop=0.0, min_after=2, n_sub=64):
+    r"""Where a wet-length series ``w(u)`` starts to fall (paper's Fig. 4 criterion).
+
+    Fits the constant-then-linear-decrease function ``c`` (``u <= u_b``),
+    ``c - s (u - u_b)`` (``u > u_b``, ``s >= 0``) by least squares, ``u_b`` continuous
+    (a grid of ``n_sub`` points per interval of ``u``, then refined), with at least
+    ``min_after`` samples beyond ``u_b``.  A fall is *seen* when
+
+    * the fitted fall at the largest u, ``s (u_last - u_b)``, is at least the threshold
+      ``max(min_drop, 3 sigma)`` (``sigma``: residual standard deviation of the fit), and
+    * at least ``min_after`` samples beyond ``u_b`` lie below ``c`` by more than half the
+      threshold (one stray sample is not a fall);
+
+    otherwise ``u_b`` is nan.  ``u`` [n], ``w`` [n] (any units; ``min_drop`` in the unit
+    of ``w``).  Samples are sorted by ``u``; non-finite ones are dropped.
+    """
+    u = np.asarray(u, dtype=float)
+    w = np.asarray(w, dtype=float)
+    ok = np.isfinite(u) & np.isfinite(w)
+    u, w = u[ok], w[ok]
+    order = np.argsort(u, kind="stable")
+    u, w = u[order], w[order]
+    n = u.size
+    nan = float("nan")
+    if n < min_after + 2 or u[-1] <= u[0]:
+        plateau = float(w.mean()) if n else nan
+        return Breakpoint(nan, plateau, 0.0, 0.0, 0.0, float(min_drop), False)
+    # u_b in [u_0, u_k] with at least min_after samples strictly beyond it
+    k_last = n - 1 - min_after
+    ints = [np.linspace(u[k], u[k + 1], n_sub, endpoint=False) for k in range(k_last + 1)
+            if u[k + 1] > u[k]]
+    cand = np.unique(np.concatenate(ints)) if ints else u[:1]
+    sse, c, s = _fit_hinges(u, w, cand)
+    j = int(np.argmin(sse))
+    # refine on a finer grid around the best candidate
+    step = (u[-1] - u[0]) / max(cand.size, 1)
+    fine = np.linspace(max(cand[j] - 2 * step, u[0]), min(cand[j] + 2 * step, u[k_last + 1]),
+                       4 * n_sub)
+    fine = fine[(u > fine[:, None]).sum(1) >= min_after]
+    if fine.size:
+        sse2, c2, s2 = _fit_hinges(u, w, fine)
+        j2 = int(np.argmin(sse2))
+        if sse2[j2] < sse[j]:
+            cand, sse, c, s, j = fine, sse2, c2, s2, j2
+    ub, cj, sj = float(cand[j]), float(c[j]), float(s[j])
+    sigma = float(math.sqrt(sse[j] / (n - 3))) if n > 3 else 0.0
+    thr = max(float(min_drop), FALL_SIGMAS * sigma)
+    drop = sj * (u[-1] - ub)
+    below = int(np.sum((u > ub) & (w < cj - 0.5 * thr)))
+    found = drop > 0 and drop >= thr and below >= min_after
+    return Breakpoint(ub if found else nan, cj, sj, float(drop), sigma, thr, bool(found))
+
+
+# ------------------------------------------------------------------------ reading
+def _json_float(x):
+    x = float(x)
+    return x if math.isfinite(x) else None
+
+
+def _json_list(a):
+    return [_json_float(x) for x in np.asarray(a, dtype=float).ravel()]
+
+
+def _open(path):
+    try:
+        return output.open_run(path)
+    except output.OutputError as e:
+        raise ValueError(str(e)) from None
+
+
+def read_bridge_parameters(h5, path):
+    """The ``/parameters`` ``bridge`` JSON of an open run, checked; ValueError if absent."""
+    attrs = h5["parameters"].attrs
+    if "bridge" not in attrs:
+        raise ValueError(f"{path}: not a bridge run (no 'bridge' attribute in /parameters)")
+    try:
+        bridge = json.loads(attrs["bridge"])
+    except (TypeError, ValueError) as e:
+        raise ValueError(f"{path}: /parameters bridge is not valid JSON ({e})") from None
+    missing = [k for k in REQUIRED_KEYS if bridge.get(k) is None]
+    if missing:
+        raise ValueError(f"{path}: /parameters bridge lacks {', '.join(missing)}")
+    if bridge["pad"] not in ("strip", "square"):
+        raise ValueError(f"{path}: /parameters bridge pad must be 'strip' or 'square' "
+                         f"(got {bridge['pad']!r})")
+    if bridge["pad"] == "strip" and bridge.get("width") is None:
+        raise ValueError(f"{path}: /parameters bridge lacks width (needed for strip pads)")
+    return bridge
+
+
+def _series(h5, path, name, required=True):
+    obs = h5.get("observables")
+    if obs is None or name not in obs:
+        if required:
+            raise ValueError(f"{path}: not a complete bridge run (no /observables/{name})")
+        return None, None
+    steps, values = output.read_observable(h5, name)
+    m = min(len(steps), len(values))
+    return np.asarray(steps[:m], dtype=np.int64), np.asarray(values[:m], dtype=float)
+
+
+def _on_steps(ref_steps, steps, values, name, path):
+    """values of a series at ref_steps (the samples of `u`); every step must be present."""
+    if steps.size == ref_steps.size and np.array_equal(steps, ref_steps):
+        return values
+    idx = np.searchsorted(steps, ref_steps)
+    idx = np.clip(idx, 0, max(steps.size - 1, 0))
+    if steps.size == 0 or not np.array_equal(steps[idx], ref_steps):
+        raise ValueError(f"{path}: /observables/{name} is not sampled on the steps of u")
+    return values[idx]
+
+
+# ----------------------------------------------------------------------- analysis
+def _est(x):
+    b = block_average(x)
+    return float(b.mean), float(b.err), bool(b.converged)
+
+
+def analyze(path, discard=0):
+    """Analyse a bridge run written by ``dpdbridge run`` (layout: module docstring).
+
+    Example: ``print(format_summary(analyze("run.h5")))``.
+
+    ``discard``: number of steps dropped at the start of each u-step's sampling window
+    (a further equilibration, on top of the one the protocol already did).  Returns a
+    JSON-ready dict: per-u lists (``u``, ``u_over_h``, ``F``, ``F_err``,
+    ``F_over_gammaL``(``_err``), ``F_top``, ``F_bottom``, ``F_conservative`` and the
+    conservative pad forces with ``_err``, ``gap``, ``contact_lines``, ``wet_length``,
+    ``wet_fraction``, ``F_model``, ``regime_model``, ``regime_measured``) and scalars
+    (``u1/u2_measured``, ``u1/u2_model``, ``u_max_model``, ``rel_err_at_umax`` ± err,
+    the scene's parameters).  ``F_over_gammaL_err`` is statistical only; the error of
+    gamma, common to every point, enters ``rel_err_at_umax_err``.  Raises ValueError
+    with one line naming what is missing for a file that is not a bridge run.
+    """
+    path = str(path)
+    with _open(path) as h5:
+        bridge = read_bridge_parameters(h5, path)
+        s_u, u_all = _series(h5, path, "u")
+        data = {}
+        for name in REQUIRED_SERIES[1:]:
+            st, v = _series(h5, path, name)
+            data[name] = _on_steps(s_u, st, v, name, path)
+        for name in ("gap", "force_top_conservative", "force_bottom_conservative"):
+            st, v = _series(h5, path, name, required=False)
+            data[name] = None if st is None else _on_steps(s_u, st, v, name, path)
+        st, v = _series(h5, path, "qs_u", required=False)
+        n_completed = None if st is None else int(len(v))
+    return _analyze_arrays(path, bridge, s_u, u_all.reshape(-1), data, n_completed, discard)
+
+
+def _vec3(a, name, path):
+    a = np.asarray(a, dtype=float)
+    if a.ndim != 2 or a.shape[1] != 3:
+        raise ValueError(f"{path}: /observables/{name} must hold [n, 3] values (got {a.shape})")
+    return a
+
+
+def _ratio_at(u, F, F_err, F_model, u0):
+    """measured/model force ratio at u0 and its error: interpolated linearly between the
+    two samples around u0 (the ratio, not F, so that the model's curvature and kinks,
+    e.g. at u1, do not bias it); the nearest sample when u0 lies beyond the last one."""
+    ok = F_model != 0
+    us, q, qe = u[ok], F[ok] / F_model[ok], F_err[ok] / np.abs(F_model[ok])
+    o = np.argsort(us, kind="stable")
+    us, q, qe = us[o], q[o], qe[o]
+    j = int(np.searchsorted(us, u0))
+    if j >= us.size:
+        return float(q[-1]), float(qe[-1])
+    if us[j] == u0 or j == 0:
+        return float(q[j]), float(qe[j])
+    t = (u0 - us[j - 1]) / (us[j] - us[j - 1])
+    return (float((1 - t) * q[j - 1] + t * q[j]),
+            float(math.hypot((1 - t) * qe[j - 1], t * qe[j])))
+
+
+def _analyze_arrays(path, bridge, steps, u_all, data, n_completed, discard):
+    notes = []
+    L, h = float(bridge["L"]), float(bridge["h"])
+    pad = bridge["pad"]
+    W = float(bridge["width"]) if pad == "strip" else L
+    gamma = float(bridge["surface_tension"])
+    gamma_err = bridge.get("surface_tension_err")
+    if gamma_err is None:
+        gamma_err = 0.0
+        notes.append("surface_tension_err missing: taken as 0")
+    gamma_err = float(gamma_err)
+    if not gamma > 0:
+        raise ValueError(f"{path}: /parameters bridge surface_tension must be > 0 (got {gamma})")
+    tb_deg, tt_deg = float(bridge["theta_bottom"]), float(bridge["theta_top"])
+    tof_deg = bridge.get("theta_of")
+    confinement = bridge.get("confinement", "topographic")
+    tb, tt = math.radians(tb_deg), math.radians(tt_deg)
+    # chemical confinement: both pads sit in the same surroundings at theta_of
+    tof = math.radians(tof_deg) if (confinement == "chemical" and tof_deg is not None) else None
+    edges = np.asarray(bridge["x_edges"], dtype=float)
+    rho_l = bridge.get("liquid_density")
+    level = bridge.get("contact_level")
+    if level is None:
+        if rho_l is None:
+            raise ValueError(f"{path}: /parameters bridge lacks contact_level (and liquid_density)")
+        level = 0.5 * float(rho_l)
+    level = float(level)
+    umax = bridge.get("u_max_model")
+    umax = float(model.u_max(L, h, tb, tt)) if umax is None else float(umax)
+
+    fx = {k: _vec3(data[k], k, path)[:, 0] for k in ("force_top", "force_bottom")}
+    cons = data["force_top_conservative"] is not None and data["force_bottom_conservative"] is not None
+    if cons:
+        for k in ("force_top_conservative", "force_bottom_conservative"):
+            fx[k] = _vec3(data[k], k, path)[:, 0]
+    nb = edges.size - 1
+    prof = {}
+    for p in PADS:
+        a = np.asarray(data[f"contact_density_{p}"], dtype=float)
+        if a.ndim != 2 or a.shape[1] != nb:
+            raise ValueError(f"{path}: /observables/contact_density_{p} must hold [n, {nb}] "
+                             f"values for the {nb} bins of x_edges (got {a.shape})")
+        prof[p] = a
+    stage_all = np.rint(np.asarray(data["stage"], dtype=float).reshape(-1)).astype(np.int64)
+    if steps.size == 0:
+        raise ValueError(f"{path}: not a complete bridge run (no samples in /observables/u)")
+
+    stages = list(dict.fromkeys(stage_all.tolist()))       # in order of appearance
+    if n_completed is not None and n_completed < len(stages):
+        notes.append(f"{len(stages) - n_completed} unfinished u-step(s) left out")
+        stages = stages[:n_completed]
+
+    rows = []
+    for sid in stages:
+        sel = stage_all == sid
+        sel &= steps >= steps[sel][0] + int(discard)
+        if sel.sum() < 2:
+            notes.append(f"stage {sid}: fewer than 2 samples after discard, left out")
+            continue
+        r = {"stage": int(sid), "n": int(sel.sum()), "u": float(np.mean(u_all[sel]))}
+        r["gap"], r["gap_err"] = ((h, 0.0) if data["gap"] is None
+                                  else _est(np.asarray(data["gap"], float).reshape(-1)[sel])[:2])
+        conv = True
+        anti = 0.5 * (fx["force_top"][sel] - fx["force_bottom"][sel])
+        for key, x in (("F", anti), ("F_top", fx["force_top"][sel]),
+                       ("F_bottom", fx["force_bottom"][sel])):
+            r[key], r[key + "_err"], c = _est(x)
+            conv &= c if key == "F" else True
+        if cons:
+            ct, cb = fx["force_top_conservative"][sel], fx["force_bottom_conservative"][sel]
+            for key, x in (("F_conservative", 0.5 * (ct - cb)), ("F_top_conservative", ct),
+                           ("F_bottom_conservative", cb)):
+                r[key], r[key + "_err"], _ = _est(x)
+        r["converged"] = conv
+        lines = {}
+        for p, lo, hi in (("bottom", -0.5 * L, 0.5 * L), ("top", -0.5 * L + r["u"], 0.5 * L + r["u"])):
+            rear, front = contact_lines(prof[p][sel].mean(0), edges, level, lo, hi)
+            lines[f"{p}_rear"], lines[f"{p}_front"] = rear, front
+            r[f"wet_{p}"] = wet_length(rear, front)
+        r["lines"] = lines
+        rows.append(r)
+    if not rows:
+        raise ValueError(f"{path}: no u-step with samples to analyse (after discard = {discard})")
+
+    u = np.array([r["u"] for r in rows])
+    # the outbound sweep: up to the largest u (a return sweep would mix in hysteresis)
+    k_out = int(np.argmax(u)) + 1
+    if k_out < u.size:
+        notes.append(f"{u.size - k_out} u-step(s) after the largest u left out of the "
+                     "breakpoint fit (return sweep)")
+    bin_w = float(np.median(np.diff(edges)))
+    bps = {p: wet_length_breakpoint(u[:k_out], [r[f"wet_{p}"] for r in rows[:k_out]],
+                                    min_drop=FALL_FLOOR_BINS * bin_w) for p in PADS}
+    ub = {p: bps[p].u_b for p in PADS}
+    seen = sorted(v for v in ub.values() if math.isfinite(v))
+    u1m = seen[0] if seen else float("nan")
+    u2m = seen[1] if len(seen) > 1 else float("nan")
+    fallen = np.zeros(u.size, dtype=int)
+    for v in seen:
+        fallen += u > v
+    regime_measured = [("R1", "R2", "R3")[k] for k in fallen]
+
+    F = np.array([r["F"] for r in rows])
+    F_err = np.array([r["F_err"] for r in rows])
+    norm = gamma * W
+    Fg, Fg_err = F / norm, F_err / norm
+    F_model = np.atleast_1d(model.force(u, h, tb, tt, tof, tof))
+    regime_model = [str(x) for x in np.atleast_1d(model.regime(u, h, tb, tt, tof, tof))]
+
+    # relative error at the model's u_max (paper's Table I), if the run got there
+    rel = rel_err = F_at = F_at_err = None
+    Fm_at = float(model.force(umax, h, tb, tt, tof, tof))
+    reached = bool(umax > 0 and u.max() >= umax * (1 - UMAX_TOLERANCE))
+    if reached and Fm_at != 0:
+        q, q_err = _ratio_at(u, Fg, Fg_err, F_model, umax)
+        F_at, F_at_err = Fm_at * q, abs(Fm_at) * q_err
+        rel = q - 1.0
+        rel_err = math.hypot(q_err, q * gamma_err / gamma)
+    elif not reached:
+        notes.append(f"the run did not reach u_max = {umax:.4g} (largest u = {u.max():.4g}): "
+                     "no relative error at u_max")
+
+    def col(key):
+        return _json_list([r.get(key, np.nan) for r in rows])
+
+    res = {
+        "file": path, "pad": pad, "confinement": confinement,
+        "L": L, "h": h, "width": None if pad != "strip" else W, "length_normal": W,
+        "theta_bottom": tb_deg, "theta_top": tt_deg, "theta_of": tof_deg,
+        "surface_tension": gamma, "surface_tension_err": gamma_err,
+        "liquid_density": None if rho_l is None else float(rho_l), "contact_level": level,
+        "discard": int(discard),
+        "stage": [r["stage"] for r in rows], "n_samples": [r["n"] for r in rows],
+        "u": _json_list(u), "u_over_h": _json_list(u / h),
+        "gap": col("gap"), "gap_err": col("gap_err"),
+        "F": col("F"), "F_err": col("F_err"),
+        "F_over_gammaL": _json_list(Fg), "F_over_gammaL_err": _json_list(Fg_err),
+        "F_top": col("F_top"), "F_top_err": col("F_top_err"),
+        "F_bottom": col("F_bottom"), "F_bottom_err": col("F_bottom_err"),
+        "F_conservative": col("F_conservative") if cons else None,
+        "F_conservative_err": col("F_conservative_err") if cons else None,
+        "F_top_conservative": col("F_top_conservative") if cons else None,
+        "F_top_conservative_err": col("F_top_conservative_err") if cons else None,
+        "F_bottom_conservative": col("F_bottom_conservative") if cons else None,
+        "F_bottom_conservative_err": col("F_bottom_conservative_err") if cons else None,
+        "F_block_converged": [bool(r["converged"]) for r in rows],
+        "F_model": _json_list(F_model),
+        "regime_model": regime_model, "regime_measured": regime_measured,
+        "contact_lines": {k: _json_list([r["lines"][k] for r in rows]) for k in CONTACT_LINES},
+        "wet_length": {p: _json_list([r[f"wet_{p}"] for r in rows]) for p in PADS},
+        "wet_fraction": {p: _json_list([r[f"wet_{p}"] / L for r in rows]) for p in PADS},
+        "depinning": {p: {"u": _json_float(bps[p].u_b), "plateau": _json_float(bps[p].plateau),
+                          "slope": _json_float(bps[p].slope), "drop": _json_float(bps[p].drop),
+                          "threshold": _json_float(bps[p].threshold)} for p in PADS},
+        "u1_measured": _json_float(u1m), "u2_measured": _json_float(u2m),
+        "first_depinned": (min(PADS, key=lambda p: ub[p] if math.isfinite(ub[p]) else math.inf)
+                           if seen else None),
+        "u1_model": _json_float(model.u1(h, tb, tt)), "u2_model": _json_float(model.u2(h, tb, tt)),
+        "u_max_model": _json_float(umax), "umax_reached": bool(reached),
+        "F_over_gammaL_at_umax": None if F_at is None else _json_float(F_at),
+        "F_over_gammaL_at_umax_err": None if F_at_err is None else _json_float(F_at_err),
+        "F_model_at_umax": _json_float(Fm_at),
+        "rel_err_at_umax": None if rel is None else _json_float(rel),
+        "rel_err_at_umax_err": None if rel_err is None else _json_float(rel_err),
+        "notes": notes,
+    }
+    return res
+
+
+# ------------------------------------------------------------------------ summary
+def _f(x, fmt="{:.4g}", none="-"):
+    return none if x is None else fmt.format(x)
+
+
+def format_summary(result):
+    """A readable table of an :func:`analyze` result: per u the force ± error against
+    the model, the regimes, the four contact lines and the wet fractions; then u1, u2
+    measured against the model and the relative error at u_max."""
+    r = result
+    norm = "W" if r["pad"] == "strip" else "L"
+    head = (f"{r['file']}: {r['pad']} pads, {r['confinement']}, L = {r['L']:g}, h = {r['h']:g}"
+            + (f", W = {r['width']:g}" if r["pad"] == "strip" else "")
+            + f", theta_b = {r['theta_bottom']:g} deg, theta_t = {r['theta_top']:g} deg"
+            + (f", theta_of = {r['theta_of']:g} deg" if r["theta_of"] is not None else "")
+            + f", gamma = {r['surface_tension']:.4g} +- {r['surface_tension_err']:.2g}")
+    cols = (f"{'u':>8} {'u/h':>7} {'F/(gamma ' + norm + ')':>19} {'model':>8} {'regime':>7} "
+            f"{'b_rear':>8} {'b_front':>8} {'t_rear':>8} {'t_front':>8} {'wet_b':>6} {'wet_t':>6}")
+    lines = [head, "F = (F_top - F_bottom)/2 along x, block-averaged; "
+             "regime measured/model", cols, "-" * len(cols)]
+    cl, wf = r["contact_lines"], r["wet_fraction"]
+    for i, u in enumerate(r["u"]):
+        fg, fe = r["F_over_gammaL"][i], r["F_over_gammaL_err"][i]
+        force = f"{_f(fg, '{:.4f}')} +- {_f(fe, '{:.4f}')}"
+        reg = f"{r['regime_measured'][i]}/{r['regime_model'][i]}"
+        lines.append(
+            f"{u:8.4g} {r['u_over_h'][i]:7.3f} {force:>19} {_f(r['F_model'][i], '{:.4f}'):>8} "
+            f"{reg:>7} " + " ".join(f"{_f(cl[k][i], '{:.3f}'):>8}" for k in CONTACT_LINES)
+            + f" {_f(wf['bottom'][i], '{:.3f}'):>6} {_f(wf['top'][i], '{:.3f}'):>6}")
+    h = r["h"]
+
+    def both(meas, mod):
+        m = "not seen" if meas is None else f"{meas:.4g} (u/h = {meas / h:.3f})"
+        return f"measured {m}, model {_f(mod)} (u/h = {_f(None if mod is None else mod / h, '{:.3f}')})"
+    lines.append(f"u1: {both(r['u1_measured'], r['u1_model'])}")
+    lines.append(f"u2: {both(r['u2_measured'], r['u2_model'])}")
+    dep = ", ".join(f"{p} pad {_f(r['depinning'][p]['u'], none='not seen')}" for p in PADS)
+    lines.append(f"wet length starts to fall at: {dep}")
+    if r["rel_err_at_umax"] is None:
+        lines.append(f"u_max = {_f(r['u_max_model'])}: not reached, no relative error")
+    else:
+        lines.append(f"at u_max = {r['u_max_model']:.4g}: F/(gamma {norm}) = "
+                     f"{r['F_over_gammaL_at_umax']:.4f} +- {r['F_over_gammaL_at_umax_err']:.4f}, "
+                     f"model {r['F_model_at_umax']:.4f}, relative error "
+                     f"{100 * r['rel_err_at_umax']:+.1f} +- {100 * r['rel_err_at_umax_err']:.1f} %")
+    if not all(r["F_block_converged"]):
+        bad = [r["stage"][i] for i, c in enumerate(r["F_block_converged"]) if not c]
+        lines.append(f"note: block error of F not levelled off in stage(s) {bad}: "
+                     "sample longer for a trustworthy error bar")
+    lines += [f"note: {n}" for n in r["notes"]]
+    return "\n".join(lines)

@@ -1,0 +1,217 @@
+"""Figures of a bridge run (issue 5): the paper's Fig. 4 analogue, the contact lines and
+snapshots of the bridge.
+
+    from analysis import bridge_figures
+    bridge_figures.plot("run.h5", "figures")      # -> [force.png, contact_lines.png, snapshot.png]
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from dpdbridge import output
+
+from . import bridge, model
+
+
+def _arr(x):
+    return np.array([np.nan if v is None else v for v in x], dtype=float)
+
+
+def _pyplot():
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    return plt
+
+
+def _title(r):
+    t = (f"{Path(r['file']).name}: {r['pad']}, {r['confinement']}, $L$ = {r['L']:g}, "
+         f"$h$ = {r['h']:g}, $\\theta_b$ = {r['theta_bottom']:g}°, $\\theta_t$ = {r['theta_top']:g}°")
+    if r["theta_of"] is not None:
+        t += f", $\\theta_{{of}}$ = {r['theta_of']:g}°"
+    return t
+
+
+def _bounds(ax, r, label=True):
+    """Vertical lines at the model's (solid) and measured (dashed) u1, u2 and at u_max."""
+    h = r["h"]
+    for key, name, col in (("u1", "$u_1$", "tab:red"), ("u2", "$u_2$", "tab:purple")):
+        for kind, ls in (("model", "-"), ("measured", "--")):
+            v = r[f"{key}_{kind}"]
+            if v is not None and math.isfinite(v):
+                ax.axvline(v / h, color=col, lw=1, ls=ls,
+                           label=f"{name} {kind}" if label else None)
+    if r["u_max_model"] is not None:
+        ax.axvline(r["u_max_model"] / h, color="0.3", lw=1, ls=(0, (1, 3)),
+                   label="$u_{max}$ (eq. 12)" if label else None)
+
+
+def force_figure(r, path):
+    """F/(gamma L) against u/h with error bars, the model's F1, F2, F3 over the whole
+    range and the piecewise model; lower panel: wet fractions of both pads."""
+    plt = _pyplot()
+    h, u = r["h"], _arr(r["u"])
+    norm = "W" if r["pad"] == "strip" else "L"
+    tb, tt = math.radians(r["theta_bottom"]), math.radians(r["theta_top"])
+    tof = math.radians(r["theta_of"]) if (r["theta_of"] is not None
+                                          and r["confinement"] == "chemical") else None
+    xmax = 1.05 * max(np.nanmax(u), r["u_max_model"] or 0.0)
+    x = np.linspace(0.0, xmax, 600)
+    fig, (ax, axw) = plt.subplots(2, 1, figsize=(8.5, 6.2), sharex=True,
+                                  gridspec_kw={"height_ratios": [3, 1.4]},
+                                  constrained_layout=True)
+    ax.plot(x / h, model.F1(x, h), ls="--", lw=1, color="0.55", label="$F_1$ (elastic)")
+    if r["u1_model"] is not None:
+        ax.plot(x / h, model.F2(x, h, tb, tt), ls=":", lw=1, color="tab:orange",
+                label="$F_2$ (mixed)")
+    if r["u2_model"] is not None:
+        ax.plot(x / h, model.F3(x, tb, tt), ls="-.", lw=1, color="tab:green",
+                label="$F_3$ (sliding)")
+    ax.plot(x / h, model.force(x, h, tb, tt, tof, tof), color="k", lw=2, label="model")
+    if r.get("F_conservative") is not None:
+        ax.errorbar(u / h + 0.004 * xmax / h, _arr(r["F_conservative"]) / (r["surface_tension"] * r["length_normal"]),
+                    _arr(r["F_conservative_err"]) / (r["surface_tension"] * r["length_normal"]),
+                    fmt="s", ms=3.5, mfc="none", color="tab:cyan", capsize=2, lw=0.8,
+                    label="DPD, conservative only")
+    ax.errorbar(u / h, _arr(r["F_over_gammaL"]), _arr(r["F_over_gammaL_err"]), fmt="o",
+                ms=4, color="tab:blue", capsize=2, lw=1,
+                label="DPD, $(F_{top}-F_{bottom})/2$")
+    _bounds(ax, r)
+    ax.set_ylabel(rf"$F/(\gamma {norm})$")
+    ymin = min(float(np.min(model.F1(x, h))), float(np.nanmin(_arr(r["F_over_gammaL"])))) - 0.1
+    ax.set_ylim(ymin, 0.1)
+    ax.grid(alpha=0.3)
+    ax.legend(loc="center left", bbox_to_anchor=(1.01, 0.5), fontsize=8)
+    ax.set_title(_title(r), fontsize=9)
+    for p, col, m in (("bottom", "tab:brown", "v"), ("top", "tab:olive", "^")):
+        axw.plot(u / h, _arr(r["wet_fraction"][p]), marker=m, ms=4, lw=1, color=col,
+                 label=f"{p} pad")
+    _bounds(axw, r, label=False)
+    axw.set_xlabel("$u/h$")
+    axw.set_ylabel("wet length / $L$")
+    axw.set_xlim(0, xmax / h)
+    axw.grid(alpha=0.3)
+    axw.legend(loc="center left", bbox_to_anchor=(1.01, 0.5), fontsize=8)
+    fig.savefig(path, dpi=150)
+    plt.close(fig)
+
+
+def contact_line_figure(r, path):
+    """The four contact lines against u/h, with the pad edges."""
+    plt = _pyplot()
+    h, L, u = r["h"], r["L"], _arr(r["u"])
+    fig, ax = plt.subplots(figsize=(8.5, 4.5), constrained_layout=True)
+    x = np.array([0.0, np.nanmax(u)])
+    for y in (-L / 2, L / 2):
+        ax.plot(x / h, [y, y], color="tab:brown", lw=0.8, alpha=0.5)
+        ax.plot(x / h, y + x, color="tab:olive", lw=0.8, alpha=0.5)
+    ax.plot([], [], color="tab:brown", lw=0.8, alpha=0.5, label="bottom pad edges")
+    ax.plot([], [], color="tab:olive", lw=0.8, alpha=0.5, label="top pad edges")
+    styles = {"bottom_rear": ("tab:brown", "v", "-"), "bottom_front": ("tab:brown", "^", "--"),
+              "top_rear": ("tab:olive", "v", "-"), "top_front": ("tab:olive", "^", "--")}
+    for key in bridge.CONTACT_LINES:
+        col, m, ls = styles[key]
+        ax.plot(u / h, _arr(r["contact_lines"][key]), marker=m, ms=4, color=col, ls=ls, lw=1.2,
+                label=key.replace("_", " "))
+    _bounds(ax, r)
+    ax.set_xlabel("$u/h$")
+    ax.set_ylabel("contact line $x$ [$r_c$]")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="center left", bbox_to_anchor=(1.01, 0.5), fontsize=8)
+    ax.set_title(_title(r), fontsize=9)
+    fig.savefig(path, dpi=150)
+    plt.close(fig)
+
+
+def _frames_at(path, targets):
+    """[(u_target, u_frame, step, positions [n, 3], species [n], names)] of the frames
+    nearest to each target u (through the steps of the u series); [] without frames."""
+    with output.open_run(path) as h5:
+        if "particles/all/position/value" not in h5 or "particles/all/position/step" not in h5:
+            return []
+        pos = h5["particles/all/position"]
+        nf = min(pos["step"].shape[0], pos["value"].shape[0])
+        if nf == 0:
+            return []
+        fsteps = pos["step"][:nf]
+        s_u, u = output.read_observable(h5, "u")
+        u = np.asarray(u, float).reshape(-1)
+        j = np.clip(np.searchsorted(s_u, fsteps), 1, s_u.size - 1) if s_u.size > 1 \
+            else np.zeros(nf, int)
+        if s_u.size > 1:
+            j = np.where(np.abs(s_u[j - 1] - fsteps) <= np.abs(s_u[j] - fsteps), j - 1, j)
+        u_frame = u[j]
+        spec_ds = h5.get("particles/all/species/value")
+        names = [str(n) for n in h5["parameters"].attrs.get("species_names", [])]
+        out = []
+        for t in targets:
+            d = np.abs(u_frame - t)
+            k = int(np.flatnonzero(d == d.min())[-1])       # the latest of equals
+            sp = None
+            if spec_ds is not None:
+                sp = spec_ds[k] if spec_ds.ndim == 2 else spec_ds[:]
+            out.append((t, float(u_frame[k]), int(fsteps[k]), pos["value"][k], sp, names))
+    return out
+
+
+def snapshot_figure(r, path, snapshot_u):
+    """x-z projections of the particles, coloured by species, at the chosen u.
+    Returns False (nothing written) when the run holds no frames."""
+    frames = _frames_at(r["file"], snapshot_u)
+    if not frames:
+        return False
+    plt = _pyplot()
+    fig, axes = plt.subplots(len(frames), 1, figsize=(8.5, 2.4 * len(frames) + 0.6),
+                             sharex=True, squeeze=False, constrained_layout=True)
+    colours = plt.get_cmap("tab10")
+    for ax, (t, uf, step, xyz, sp, names) in zip(axes[:, 0], frames):
+        sp = np.zeros(xyz.shape[0], int) if sp is None else np.asarray(sp, int)
+        for s in np.unique(sp):
+            sel = sp == s
+            name = names[s] if 0 <= s < len(names) else f"species {s}"
+            ax.scatter(xyz[sel, 0], xyz[sel, 2], s=1.5, lw=0, color=colours(s % 10),
+                       label=name, rasterized=True)
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.set_ylabel("$z$ [$r_c$]")
+        ax.set_title(f"u = {uf:.3g} (u/h = {uf / r['h']:.3f}), step {step}", fontsize=9)
+        ax.legend(loc="center left", bbox_to_anchor=(1.01, 0.5), fontsize=8, markerscale=5)
+    axes[-1, 0].set_xlabel("$x$ [$r_c$]")
+    fig.suptitle(_title(r), fontsize=9)
+    fig.savefig(path, dpi=150)
+    plt.close(fig)
+    return True
+
+
+def plot(path_or_result, outdir, snapshot_u=None):
+    """Write the figures of a bridge run into ``outdir`` (created if needed).
+
+    ``path_or_result``: a run file or an :func:`analysis.bridge.analyze` result.
+    ``snapshot_u``: the displacements (r_c) to show in the snapshot figure (default: 0
+    and the last u); each is matched to the nearest frame.  Returns the written
+    PNG paths: ``<run>_force.png``, ``<run>_contact_lines.png`` and, when the run holds
+    frames, ``<run>_snapshot.png``.
+    """
+    r = path_or_result if isinstance(path_or_result, dict) else bridge.analyze(path_or_result)
+    outdir = Path(outdir)
+    outdir.mkdir(parents=True, exist_ok=True)
+    stem = Path(r["file"]).stem
+    written = []
+    p = outdir / f"{stem}_force.png"
+    force_figure(r, p)
+    written.append(p)
+    p = outdir / f"{stem}_contact_lines.png"
+    contact_line_figure(r, p)
+    written.append(p)
+    if snapshot_u is None:
+        snapshot_u = sorted({0.0, float(r["u"][-1])})
+    p = outdir / f"{stem}_snapshot.png"
+    try:
+        if snapshot_figure(r, p, list(snapshot_u)):
+            written.append(p)
+    except output.OutputError as e:
+        raise ValueError(str(e)) from None
+    return written

@@ -1,0 +1,279 @@
+"""The bridge's shear protocol: where the top pad is at each step, when to sample, and the
+summary of each displacement u (DESIGN §2-3).
+
+``steps`` (quasi-static): stage 0 equilibrates at u = 0 for run.equilibration steps and
+samples for shear.sampling steps; each later stage k moves the top pad by du at
+shear.move_velocity (rounded to whole sampling intervals, the velocity adjusted so the
+move is exactly du), equilibrates for shear.equilibration steps and samples for
+shear.sampling steps.  ``ramp``: after run.equilibration the pad moves at shear.velocity
+without stopping; the samples of stage k are those with u in [(k - 1/2) du, (k + 1/2) du).
+
+u(step) is a closed form of the step count, so that a resumed run puts the pad exactly
+where the straight run had it.  At the end of each stage the stage's mean forces and
+contact lines are recorded (qs_* observables; error bars come from `dpdbridge analyze`,
+which block-averages the time series), and the protocol stops when a pad's wet length
+falls below shear.break_fraction L (the bridge broke or left the pad).
+"""
+
+import math
+
+import numpy as np
+
+from .contact import contact_lines, wet_length
+from .observables import Observable
+
+
+class Protocol:
+    def __init__(self, scene):
+        sh, run, out, geo = scene["shear"], scene["run"], scene["output"], scene["geometry"]
+        self.mode = sh["mode"]
+        self.every = out["every"]
+        self.du = sh["du"]
+        self.u_end = sh["u_end_resolved"]
+        self.dt = run["dt"]
+        self.L = geo["L"]
+        self.break_fraction = sh["break_fraction"]
+        eq0 = run["equilibration"]
+        if self.mode == "ramp":
+            self.v = sh["velocity"]
+            self.eq0 = eq0
+            n_move = int(math.ceil(self.u_end / (self.v * self.dt) / self.every)) * self.every
+            self.total = eq0 + n_move
+            self.nstages = int(round(self.u_end / self.du)) + 1
+            return
+        k_last = int(math.ceil(self.u_end / self.du - 1e-9)) if self.mode == "steps" else 0
+        self.u_stage = np.array([min(k * self.du, self.u_end) for k in range(k_last + 1)])
+        start, move_end, sample_start, end, vel = [], [], [], [], []
+        s = 0
+        for k in range(k_last + 1):
+            start.append(s)
+            if k == 0:
+                n_move, v = 0, 0.0
+                n_eq = eq0
+            else:
+                step_u = self.u_stage[k] - self.u_stage[k - 1]
+                n_move = int(math.ceil(step_u / (sh["move_velocity"] * self.dt) / self.every)) * self.every
+                v = step_u / (n_move * self.dt)
+                n_eq = sh["equilibration"]
+            move_end.append(s + n_move)
+            sample_start.append(s + n_move + n_eq)
+            s += n_move + n_eq + sh["sampling"]
+            end.append(s)
+            vel.append(v)
+        self.start = np.array(start)
+        self.move_end = np.array(move_end)
+        self.sample_start = np.array(sample_start)
+        self.end = np.array(end)
+        self.vel = np.array(vel)
+        self.total = int(s)
+        self.nstages = k_last + 1
+
+    def describe(self):
+        if self.mode == "ramp":
+            return (f"shear: ramp of the top pad at v = {self.v:g} to u = {self.u_end:g} after {self.eq0} steps, "
+                    f"samples binned by du = {self.du:g}; {self.total} steps")
+        return (f"shear: {self.nstages} quasi-static steps of du = {self.du:g} to u = {self.u_end:g}; "
+                f"{self.total} steps")
+
+    def stage_of(self, step):
+        """The stage that the step ending at `step` belongs to (step >= 1)."""
+        if self.mode == "ramp":
+            return int(math.floor(self.u(step) / self.du + 0.5))
+        return int(np.searchsorted(self.end, step, side="left"))
+
+    def u(self, step):
+        """Displacement of the top pad after `step` steps."""
+        if self.mode == "ramp":
+            return min(max(step - self.eq0, 0) * self.v * self.dt, self.u_end)
+        k = int(np.searchsorted(self.end, step, side="right"))
+        if k >= self.nstages:
+            return float(self.u_stage[-1])
+        if k == 0:
+            return 0.0
+        moved = min(step - self.start[k], self.move_end[k] - self.start[k])
+        if step >= self.move_end[k]:
+            return float(self.u_stage[k])
+        return float(self.u_stage[k - 1] + self.vel[k] * self.dt * moved)
+
+    def is_sampling(self, step):
+        if step % self.every:
+            return False
+        if self.mode == "ramp":
+            return step > self.eq0
+        k = self.stage_of(step)
+        return k < self.nstages and self.sample_start[k] < step <= self.end[k]
+
+    def is_stage_end(self, step):
+        if self.mode == "ramp":
+            return step > self.eq0 and (self.stage_of(step + self.every) != self.stage_of(step)
+                                        or step + self.every > self.total)
+        k = self.stage_of(step)
+        return k < self.nstages and step == self.end[k]
+
+
+class PadDrive:
+    """Moves the top pad along x as the protocol says (an effect only when it shears)."""
+
+    def __init__(self, protocol, solid="top"):
+        self.protocol = protocol
+        self.solid = solid
+        self.base_lo = None
+        self.base_hi = None
+
+    def describe(self):
+        return self.protocol.describe()
+
+    def attach(self, walls, st):
+        """Record the pad's bounds at u = 0 (the geometry's, also on a resume), put the pad
+        where the protocol has it at st.step and set its velocity for the coming step."""
+        s = walls.index(self.solid)
+        self.base_lo = walls.solids[s].lo.copy()
+        self.base_hi = walls.solids[s].hi.copy()
+        self._set(walls, st, st.step)
+
+    def _set(self, walls, st, step):
+        s = walls.index(self.solid)
+        u = self.protocol.u(step)
+        sol = walls.solids[s]
+        sol.lo = self.base_lo + np.array([u, 0.0, 0.0])
+        sol.hi = self.base_hi + np.array([u, 0.0, 0.0])
+        walls.lo[s] = sol.lo
+        walls.hi[s] = sol.hi
+        v = (self.protocol.u(step + 1) - u) / self.protocol.dt
+        walls.set_velocity(s, st, [v, 0.0, 0.0])
+
+    def move(self, walls, st, dt):
+        """The step st.step -> st.step + 1 has just drifted the fluid: move the pad with it."""
+        s = walls.index(self.solid)
+        step = st.step
+        shift = self.protocol.u(step + 1) - self.protocol.u(step)
+        if shift != 0.0:
+            sol = walls.solids[s]
+            p = st.pos[sol.start:sol.stop]
+            p[:, 0] += shift
+            p[:, 0] %= walls.box[0]
+        self._set(walls, st, step + 1)
+
+
+class BridgeProbe:
+    """The bridge's per-sample quantities: u, gap, stage, and the fluid density in the layer
+    next to each pad, binned along x (coordinates centred on the bottom pad at u = 0)."""
+
+    def __init__(self, scene, geometry):
+        self.g = geometry
+        b = scene["output"]["profile_bin"]
+        Lx = scene["box"]["size"][0]
+        nb = int(round(Lx / b))
+        self.edges = (np.arange(nb + 1) * Lx / nb) - 0.5 * Lx
+        self.layer = scene["shear"]["contact_layer"]
+        ly = geometry["y_extent"]
+        self.bin_volume = (Lx / nb) * self.layer * (ly[1] - ly[0])
+
+    def profile(self, sim, which, u):
+        g = self.g
+        p = sim.state.pos[:sim.n_fluid]
+        if which == "bottom":
+            z0, z1 = g["z_bottom"], g["z_bottom"] + self.layer
+        else:
+            z0, z1 = g["z_top"] - self.layer, g["z_top"]
+        y0, y1 = g["y_extent"]
+        sel = (p[:, 2] >= z0) & (p[:, 2] < z1) & (p[:, 1] >= y0) & (p[:, 1] < y1)
+        Lx = sim.box[0]
+        x = np.mod(p[sel, 0] - g["x_centre"] + 0.5 * Lx, Lx) - 0.5 * Lx
+        counts, _ = np.histogram(x, bins=self.edges)
+        return counts / self.bin_volume
+
+
+class _Series(Observable):
+    """One per-sample bridge quantity (see BridgeProbe), by name."""
+
+    def __init__(self, name, shape, fn):
+        self.name = name
+        self._shape = shape
+        self.fn = fn
+
+    def shape(self, sim):
+        return self._shape
+
+    def sample(self, sim, virial):
+        return self.fn(sim)
+
+
+class _Summary(Observable):
+    """qs_*: filled in by Stages at the end of each stage (never sampled directly)."""
+
+    def __init__(self, name, shape):
+        self.name = name
+        self._shape = shape
+
+    def shape(self, sim):
+        return self._shape
+
+    def due(self, step):
+        return False
+
+
+SUMMARY = (("qs_u", ()), ("qs_gap", ()), ("qs_samples", ()), ("qs_force_top", (3,)), ("qs_force_bottom", (3,)),
+           ("qs_force_top_conservative", (3,)), ("qs_force_bottom_conservative", (3,)), ("qs_contact_lines", (4,)),
+           ("qs_wet_length", (2,)))
+
+
+class Stages:
+    """Accumulates each stage's samples and produces its summary."""
+
+    def __init__(self, protocol, probe, geometry, level, break_fraction):
+        self.protocol = protocol
+        self.probe = probe
+        self.g = geometry
+        self.level = level
+        self.break_fraction = break_fraction
+        self.reset()
+        self.stop_reason = None
+
+    def reset(self):
+        self.n = 0
+        self.sums = {}
+
+    def observables(self):
+        nb = self.probe.edges.size - 1
+        ts = [_Series("u", (), lambda sim: sim.protocol.u(sim.state.step)),
+              _Series("gap", (), lambda sim: self.g["z_top"] - self.g["z_bottom"]),
+              _Series("stage", (), lambda sim: float(sim.protocol.stage_of(sim.state.step))),
+              _Series("contact_density_bottom", (nb,), lambda sim: self.probe.profile(sim, "bottom", 0.0)),
+              _Series("contact_density_top", (nb,), lambda sim: self.probe.profile(sim, "top", 0.0))]
+        return ts, [_Summary(n, s) for n, s in SUMMARY]
+
+    def add(self, named):
+        for k in ("u", "gap", "force_top", "force_bottom", "force_top_conservative", "force_bottom_conservative",
+                  "contact_density_bottom", "contact_density_top"):
+            self.sums[k] = self.sums.get(k, 0.0) + np.asarray(named[k], dtype=float)
+        self.n += 1
+
+    def lines(self, mean_u, bottom, top):
+        L, edges = self.g["L"], self.probe.edges
+        if self.g["confinement"] == "chemical":
+            lo_b, hi_b = edges[0], edges[-1]
+            lo_t, hi_t = edges[0], edges[-1]
+        else:
+            lo_b, hi_b = -0.5 * L, 0.5 * L
+            lo_t, hi_t = -0.5 * L + mean_u, 0.5 * L + mean_u
+        br, bf = contact_lines(bottom, edges, self.level, lo_b, hi_b)
+        tr, tf = contact_lines(top, edges, self.level, lo_t, hi_t)
+        return np.array([br, bf, tr, tf]), np.array([wet_length(br, bf), wet_length(tr, tf)])
+
+    def summary(self):
+        n = max(self.n, 1)
+        m = {k: v / n for k, v in self.sums.items()}
+        cl, wl = self.lines(float(m["u"]), m["contact_density_bottom"], m["contact_density_top"])
+        out = {"qs_u": float(m["u"]), "qs_gap": float(m["gap"]), "qs_samples": float(self.n),
+               "qs_force_top": m["force_top"], "qs_force_bottom": m["force_bottom"],
+               "qs_force_top_conservative": m["force_top_conservative"],
+               "qs_force_bottom_conservative": m["force_bottom_conservative"],
+               "qs_contact_lines": cl, "qs_wet_length": wl}
+        short = [p for p, w in zip(("bottom", "top"), wl) if w < self.break_fraction * self.g["L"]]
+        if short:
+            self.stop_reason = (f"u = {m['u']:.4g}: the {' and '.join(short)} pad's wet length "
+                                f"({', '.join(f'{w:.3g}' for w in wl)}) fell below {self.break_fraction:g} L: the bridge "
+                                f"broke or left the pad; the protocol stops here (all stages so far are kept)")
+        self.reset()
+        return out

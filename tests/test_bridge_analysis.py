@@ -1,0 +1,325 @@
+"""Bridge-run analysis (issue 5) on synthetic runs with known answers.
+
+`write_bridge_run` builds a file in the engine's bridge layout: model-like forces with
+AR(1) noise, contact-density profiles whose contact lines stay pinned and then slide
+(each pad's wet length falls with slope 1 from h cot theta of that pad), and frames.
+"""
+
+import json
+import math
+
+import h5py
+import numpy as np
+import pytest
+
+from analysis import bridge, compare_cli, model
+from analysis.blocking import block_average
+
+
+def ar1(n, phi, sigma, rng):
+    """AR(1) series x_t = phi x_{t-1} + e_t, e_t ~ N(0, sigma^2), started stationary."""
+    e = rng.normal(0.0, sigma, n)
+    x = np.empty(n)
+    x[0] = e[0] / math.sqrt(1 - phi * phi)
+    for t in range(1, n):
+        x[t] = phi * x[t - 1] + e[t]
+    return x
+
+
+def ar1_standard_error(n, phi, sigma):
+    """Exact standard error of the mean of n samples of a stationary AR(1)."""
+    var = sigma ** 2 / (1 - phi ** 2)
+    k = np.arange(1, n)
+    return math.sqrt(var / n * (1 + 2 * np.sum((1 - k / n) * phi ** k)))
+
+
+def true_lines(u, L, h, tb, tt):
+    """(bottom rear, bottom front, top rear, top front): the rear side slides on the
+    bottom pad from h cot theta_b, the front side on the top pad from h cot theta_t."""
+    ub, ut = h / math.tan(math.radians(tb)), h / math.tan(math.radians(tt))
+    return (-L / 2 + max(u - ub, 0.0), L / 2, -L / 2 + u, L / 2 + u - max(u - ut, 0.0))
+
+
+def _profile(x, rear, front, rho, width=0.5):
+    return 0.5 * rho * (np.tanh((x - rear) / width) - np.tanh((x - front) / width))
+
+
+def write_bridge_run(path, L=20.0, h=5.0, W=10.0, tb=65.0, tt=50.0, us=None, n=128,
+                     bias=1.0, sigma=2.0, phi=0.5, pad="strip", seed=0, frames=True,
+                     gamma=7.0, gamma_err=0.07, bridge_attr=True, skip=()):
+    """A synthetic bridge run in the engine's layout; returns the true u-steps."""
+    rng = np.random.default_rng(seed)
+    us = np.arange(0.0, 6.01, 0.25) if us is None else np.asarray(us, float)
+    rho, every, stage_len, eq = 6.0, 10, 10 * n + 500, 500
+    edges = np.arange(-L / 2 - 6.0, L / 2 + us.max() + 6.0 + 1e-9, 0.5)
+    xc = 0.5 * (edges[:-1] + edges[1:])
+    norm = gamma * (W if pad == "strip" else L)
+    obs = {k: [] for k in ("u", "gap", "stage", "force_top", "force_bottom",
+                           "force_top_conservative", "force_bottom_conservative",
+                           "contact_density_bottom", "contact_density_top")}
+    steps = []
+    for k, u in enumerate(us):
+        st = k * stage_len + eq + every * np.arange(n)
+        steps.append(st)
+        F = bias * norm * float(model.force(u, h, math.radians(tb), math.radians(tt)))
+        obs["u"].append(np.full(n, u))
+        obs["gap"].append(np.full(n, h))
+        obs["stage"].append(np.full(n, float(k)))
+        for name, sign in (("top", 1), ("bottom", -1)):
+            for suffix in ("", "_conservative"):
+                f = np.zeros((n, 3))
+                f[:, 0] = sign * F + ar1(n, phi, sigma, rng)
+                f[:, 1] = rng.normal(0, sigma, n)
+                f[:, 2] = -sign * 30.0 + rng.normal(0, sigma, n)
+                obs[f"force_{name}{suffix}"].append(f)
+        br, bf, tr, tf = true_lines(u, L, h, tb, tt)
+        # a pinned line's density crossing lies beyond the pad edge (clipped to it)
+        if br <= -L / 2:
+            br -= 0.3
+        bf += 0.3
+        tr -= 0.3
+        if tf >= L / 2 + u:
+            tf += 0.3
+        for name, (a, b) in (("bottom", (br, bf)), ("top", (tr, tf))):
+            p = _profile(xc, a, b, rho)
+            obs[f"contact_density_{name}"].append(p + rng.normal(0, 0.3, (n, xc.size)))
+    steps = np.concatenate(steps)
+    with h5py.File(path, "w", libver="latest") as f:
+        f.create_group("h5md").attrs["version"] = [1, 1]
+        par = f.create_group("parameters")
+        par.attrs["scene"] = "[box]\nsize = [40.0, 10.0, 20.0]\n"
+        if bridge_attr:
+            par.attrs["bridge"] = json.dumps({
+                "L": L, "h": h, "width": W if pad == "strip" else None, "pad": pad,
+                "confinement": "topographic", "theta_bottom": tb, "theta_top": tt,
+                "theta_of": None, "surface_tension": gamma, "surface_tension_err": gamma_err,
+                "liquid_density": rho, "contact_level": rho / 2, "x_edges": edges.tolist()})
+        par.attrs["species_names"] = ["fluid", "wall"]
+        for name, vals in obs.items():
+            if name in skip:
+                continue
+            g = f.create_group(f"observables/{name}")
+            g["step"] = steps
+            g["time"] = 0.01 * steps
+            g["value"] = np.concatenate(vals)
+        if frames:
+            fsteps, pos, spec = [], [], []
+            nw, nf = 150, 300
+            for k, u in enumerate(us):
+                fsteps.append(k * stage_len + eq)
+                bot = np.c_[rng.uniform(-L / 2, L / 2, nw), rng.uniform(0, W, nw),
+                            rng.uniform(-1.5, 0, nw)]
+                top = np.c_[rng.uniform(-L / 2 + u, L / 2 + u, nw), rng.uniform(0, W, nw),
+                            rng.uniform(h, h + 1.5, nw)]
+                z = rng.uniform(0, h, nf)
+                x = rng.uniform(-L / 2, L / 2, nf) + u * z / h
+                pos.append(np.vstack([bot, top, np.c_[x, rng.uniform(0, W, nf), z]]))
+                spec.append(np.r_[np.ones(2 * nw, int), np.zeros(nf, int)])
+            g = f.create_group("particles/all/position")
+            g["step"] = np.array(fsteps)
+            g["time"] = 0.01 * np.array(fsteps)
+            g["value"] = np.array(pos)
+            f["particles/all/species/value"] = np.array(spec)
+    return us
+
+
+@pytest.fixture(scope="module")
+def run_file(tmp_path_factory):
+    path = tmp_path_factory.mktemp("bridge") / "run.h5"
+    write_bridge_run(path)
+    return path
+
+
+@pytest.fixture(scope="module")
+def result(run_file):
+    return bridge.analyze(run_file)
+
+
+# ------------------------------------------------------------ (i) breakpoints
+@pytest.mark.parametrize("ub,slope,noise", [(2.33, 1.0, 0.0), (2.33, 1.0, 0.05),
+                                            (4.2, 1.0, 0.05), (1.1, 0.4, 0.02),
+                                            (0.0, 1.0, 0.05)])
+def test_breakpoint_found_where_the_wet_length_starts_to_fall(ub, slope, noise):
+    rng = np.random.default_rng(3)
+    u = np.arange(0.0, 6.01, 0.25)
+    w = 20.0 - slope * np.maximum(u - ub, 0.0) + rng.normal(0, noise, u.size)
+    bp = bridge.wet_length_breakpoint(u, w, min_drop=0.25)
+    assert bp.found
+    assert abs(bp.u_b - ub) < (0.02 if noise == 0 else 0.25)
+    assert bp.slope == pytest.approx(slope, rel=0.2)
+    assert bp.plateau == pytest.approx(20.0, abs=0.05)
+
+
+@pytest.mark.parametrize("ub", [None, 6.1, 5.8])
+def test_no_breakpoint_without_a_clear_fall(ub):
+    """A flat noisy series, a fall after the last sample and a fall seen in one sample
+    only (a stray value is not a fall) give no breakpoint."""
+    rng = np.random.default_rng(5)
+    u = np.arange(0.0, 6.01, 0.25)
+    w = 20.0 + rng.normal(0, 0.05, u.size)
+    if ub is not None:
+        w -= np.maximum(u - ub, 0.0)
+    bp = bridge.wet_length_breakpoint(u, w, min_drop=0.25)
+    assert not bp.found and math.isnan(bp.u_b)
+
+
+def test_breakpoint_ignores_one_outlier_at_the_end():
+    u = np.arange(0.0, 6.01, 0.25)
+    w = np.full(u.size, 20.0) + np.random.default_rng(1).normal(0, 0.02, u.size)
+    w[-1] -= 3.0
+    assert not bridge.wet_length_breakpoint(u, w, min_drop=0.25).found
+
+
+# ---------------------------------------------------- (ii) block-averaged error
+def test_block_error_of_an_ar1_force_matches_the_analytic_error(tmp_path):
+    n, phi, sigma = 2 ** 14, 0.9, 2.0
+    x = 5.0 + ar1(n, phi, sigma, np.random.default_rng(11))
+    se = ar1_standard_error(n, phi, sigma)
+    b = block_average(x)
+    assert se / 1.5 < b.err < 1.5 * se
+    assert abs(b.mean - 5.0) < 3 * se
+    # the same through analyze: two u-steps of AR(1) forces on both pads
+    path = tmp_path / "ar1.h5"
+    write_bridge_run(path, us=[0.0, 1.0], n=n, sigma=sigma, phi=phi, frames=False)
+    r = bridge.analyze(path)
+    norm = 7.0 * 10.0
+    for i, u in enumerate(r["u"]):
+        truth = norm * float(model.force(u, 5.0, math.radians(65), math.radians(50)))
+        assert se / 1.5 < r["F_top_err"][i] < 1.5 * se
+        assert se / 1.5 < r["F_bottom_err"][i] < 1.5 * se
+        # antisymmetric estimator: mean of two independent AR(1) -> se / sqrt(2)
+        assert se / math.sqrt(2) / 1.5 < r["F_err"][i] < 1.5 * se / math.sqrt(2)
+        assert abs(r["F"][i] - truth) < 3.5 * r["F_err"][i]
+        assert abs(r["F_conservative"][i] - truth) < 3.5 * r["F_conservative_err"][i]
+
+
+# --------------------------------------------------------- (iii) full analysis
+def test_analyze_recovers_forces_regimes_and_depinning(result):
+    r = result
+    h, tb, tt = 5.0, math.radians(65), math.radians(50)
+    us = np.arange(0.0, 6.01, 0.25)
+    assert r["u"] == pytest.approx(us)
+    assert r["u1_model"] == pytest.approx(h / math.tan(tb))
+    assert r["u2_model"] == pytest.approx(h / math.tan(tt))
+    assert abs(r["u1_measured"] - r["u1_model"]) < 0.25
+    assert abs(r["u2_measured"] - r["u2_model"]) < 0.25
+    assert r["first_depinned"] == "bottom"          # theta_b = theta_max
+    Fm = np.asarray(model.force(us, h, tb, tt))
+    F, err = np.array(r["F_over_gammaL"]), np.array(r["F_over_gammaL_err"])
+    assert np.all(np.abs(F - Fm) < 4 * err)
+    assert np.all(err < 0.01)
+    assert r["F_model"] == pytest.approx(Fm)
+    # contact lines and wet fractions follow the true ones within a bin
+    for i, u in enumerate(us):
+        for name, x in zip(bridge.CONTACT_LINES, true_lines(u, 20.0, h, 65, 50)):
+            assert r["contact_lines"][name][i] == pytest.approx(x, abs=0.1)
+    assert r["wet_fraction"]["bottom"][0] == pytest.approx(1.0, abs=0.01)
+    assert r["wet_fraction"]["top"][-1] == pytest.approx(1 - (6.0 - h / math.tan(tt)) / 20,
+                                                         abs=0.01)
+    # regimes agree away from the bounds
+    far = [i for i, u in enumerate(us)
+           if min(abs(u - r["u1_model"]), abs(u - r["u2_model"])) > 0.25]
+    assert [r["regime_measured"][i] for i in far] == [r["regime_model"][i] for i in far]
+    assert set(r["regime_measured"]) == {"R1", "R2", "R3"}
+    # relative error at u_max (reached: u_max = 2.33) is zero within its uncertainty,
+    # which includes gamma's 1 %
+    assert r["umax_reached"]
+    assert r["u_max_model"] == pytest.approx(float(model.u_max(20.0, h, tb, tt)))
+    assert abs(r["rel_err_at_umax"]) < 3 * r["rel_err_at_umax_err"]
+    assert r["rel_err_at_umax_err"] >= 0.0099
+    json.dumps(r, allow_nan=False)
+
+
+def test_square_pads_are_normalised_by_L_and_bias_shows_in_the_relative_error(tmp_path):
+    path = tmp_path / "sq.h5"
+    write_bridge_run(path, pad="square", bias=1.2, us=np.arange(0.0, 3.01, 0.25),
+                     frames=False)
+    r = bridge.analyze(path)
+    assert r["width"] is None and r["length_normal"] == 20.0
+    assert np.array(r["F_over_gammaL"])[1:] == pytest.approx(1.2 * np.array(r["F_model"])[1:],
+                                                             rel=0.03)
+    assert r["rel_err_at_umax"] == pytest.approx(0.2, abs=0.02)
+
+
+def test_umax_not_reached_gives_no_relative_error(tmp_path):
+    path = tmp_path / "short.h5"
+    write_bridge_run(path, us=[0.0, 0.5, 1.0, 1.5], frames=False)
+    r = bridge.analyze(path)
+    assert r["rel_err_at_umax"] is None and not r["umax_reached"]
+    assert r["u1_measured"] is None and r["u2_measured"] is None
+    assert r["regime_measured"] == ["R1"] * 4
+
+
+def test_discard_drops_the_start_of_each_window(tmp_path):
+    path = tmp_path / "d.h5"
+    write_bridge_run(path, us=[0.0, 1.0], n=64, frames=False)
+    r0, r1 = bridge.analyze(path), bridge.analyze(path, discard=100)
+    assert r0["n_samples"] == [64, 64] and r1["n_samples"] == [54, 54]
+
+
+def test_summary_table(result):
+    text = bridge.format_summary(result)
+    assert "u1: measured" in text and "u2: measured" in text
+    assert "relative error" in text
+    assert len(text.splitlines()) >= len(result["u"]) + 6
+
+
+# -------------------------------------------------------------- (iv) compare
+def test_compare_two_runs(tmp_path, run_file, capsys):
+    other = tmp_path / "b.h5"
+    write_bridge_run(other, tb=60.0, tt=60.0, bias=1.1, us=np.arange(0.0, 4.01, 0.25),
+                     h=4.0, frames=False)
+    out = tmp_path / "table.md"
+    p = compare_cli.build_parser()
+    assert compare_cli.run(p.parse_args([str(run_file), str(other), "--json",
+                                         "--out", str(out)])) == 0
+    rows = json.loads(capsys.readouterr().out)["runs"]
+    assert [row["theta"] for row in rows] == ["65-50", "60-60"]
+    assert rows[0]["AR"] == pytest.approx(5.0 / 20.0) and rows[1]["AR"] == pytest.approx(0.2)
+    assert abs(rows[0]["rel_err_at_umax"]) < 3 * rows[0]["rel_err_at_umax_err"]
+    assert rows[1]["rel_err_at_umax"] == pytest.approx(0.1, abs=0.02)
+    u1 = 4.0 / math.tan(math.radians(60))
+    assert rows[1]["u1_model"] == pytest.approx(u1) and rows[1]["u2_model"] == pytest.approx(u1)
+    assert abs(rows[1]["u1_measured"] - u1) < 0.25 and abs(rows[1]["u2_measured"] - u1) < 0.25
+    md = out.read_text()
+    assert md.startswith("|") and md.count("\n") == 4 and "65-50" in md
+    assert compare_cli.run(p.parse_args([str(run_file)])) == 0
+    assert "rel. error at u_max" in capsys.readouterr().out
+
+
+def test_compare_bad_input_is_one_line_and_exit_2(tmp_path, capsys):
+    p = compare_cli.build_parser()
+    assert compare_cli.run(p.parse_args([str(tmp_path / "missing.h5")])) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "no such file" in err
+
+
+# -------------------------------------------------------------- (v) figures
+def test_figures_are_written(tmp_path, run_file, result):
+    from analysis import bridge_figures
+    paths = bridge_figures.plot(result, tmp_path, snapshot_u=[0.0, 3.0, 6.0])
+    assert len(paths) == 3
+    for p in paths:
+        assert p.exists() and p.stat().st_size > 10_000
+
+
+# ------------------------------------------------------ (vi) not a bridge run
+def test_not_a_bridge_run_is_a_clear_error(tmp_path):
+    plain = tmp_path / "slab.h5"
+    write_bridge_run(plain, us=[0.0], n=8, frames=False, bridge_attr=False)
+    with pytest.raises(ValueError, match="not a bridge run"):
+        bridge.analyze(plain)
+    text = tmp_path / "notes.h5"
+    text.write_text("hello")
+    with pytest.raises(ValueError, match="not a readable HDF5 file"):
+        bridge.analyze(text)
+    with pytest.raises(ValueError, match="no such file"):
+        bridge.analyze(tmp_path / "nothing.h5")
+    partial = tmp_path / "partial.h5"
+    write_bridge_run(partial, us=[0.0], n=8, frames=False, skip=("force_top",))
+    with pytest.raises(ValueError, match=r"no /observables/force_top\)$"):
+        bridge.analyze(partial)
+    with h5py.File(plain, "w") as f:
+        f.create_group("data")
+    with pytest.raises(ValueError, match="not a dpdbridge output"):
+        bridge.analyze(plain)
