@@ -74,7 +74,7 @@ def cmd_run(args):
         if not os.access(path.parent, os.W_OK):
             raise CLIError(f"{path}: the folder {path.parent} is not writable")
     log = (lambda *a, **k: None) if args.quiet else (lambda m: print(m, file=sys.stderr))
-    sim = simulation.run(scene, path, scene["run"]["steps"], resume=bool(args.resume), quiet=args.quiet, log=log)
+    sim = simulation.run(scene, path, resume=bool(args.resume), quiet=args.quiet, log=log)
     if not args.quiet:
         print(f"wrote {path} (step {sim.state.step})", file=sys.stderr)
     return 130 if sim.interrupted else 0
@@ -83,8 +83,14 @@ def cmd_run(args):
 def cmd_check(args):
     scene = _load_scene(args.scene, list(args.set or []))
     if not args.quiet:
-        print(f"{args.scene}: ok ({scene['geometry']['kind']}, box {scene['box']['size']}, "
-              f"{scene['run']['steps']} steps)")
+        steps = scene["run"]["steps"]
+        if scene["geometry"]["kind"] == "bridge":
+            from .shear import Protocol
+            total = Protocol(scene).total
+            steps = f"{total} steps (the shear protocol)" if steps is None else f"{min(steps, total)} steps"
+        else:
+            steps = f"{steps} steps"
+        print(f"{args.scene}: ok ({scene['geometry']['kind']}, box {scene['box']['size']}, {steps})")
     return 0
 
 
@@ -100,14 +106,36 @@ def _finite_or_none(d):
     return d
 
 
-def cmd_analyze(args):
-    from analysis import liquid
+def _run_kind(path):
+    from . import output
 
-    result = liquid.analyze(args.run, discard=args.discard)
+    with output.open_run(path) as h5:
+        text = h5["parameters"].attrs["scene"]
+    return scenes.parse(text, origin=f"{path}:/parameters/scene")["geometry"]["kind"]
+
+
+def cmd_analyze(args):
+    kind = _run_kind(args.run)
+    if kind == "droplet":
+        from analysis import droplet as mod
+    elif kind == "bridge":
+        from analysis import bridge as mod
+    else:
+        from analysis import liquid as mod
+    try:
+        result = mod.analyze(args.run, discard=args.discard)
+    except ValueError as e:
+        raise CLIError(str(e)) from None
     if args.json:
         print(json.dumps(_finite_or_none(result), indent=2, default=_json_default))
     else:
-        print(liquid.format_summary(result))
+        print(mod.format_summary(result))
+    if getattr(args, "plot", None):
+        if kind != "bridge":
+            raise CLIError(f"--plot: figures are made for bridge runs, {args.run} is a {kind} run")
+        from analysis import bridge_figures
+        for f in bridge_figures.plot(result, args.plot):
+            print(f"wrote {f}", file=sys.stderr)
     return 0
 
 
@@ -146,10 +174,11 @@ def build_parser():
     c.add_argument("--quiet", action="store_true")
     c.set_defaults(func=cmd_check)
 
-    a = sub.add_parser("analyze", help="summarise a run (bulk or slab)")
+    a = sub.add_parser("analyze", help="summarise a run (bulk, slab, droplet or bridge)")
     a.add_argument("run", help="run output (HDF5)")
     a.add_argument("--json", action="store_true", help="machine-readable summary")
     a.add_argument("--discard", type=int, default=0, help="ignore samples before this step")
+    a.add_argument("--plot", metavar="DIR", help="bridge runs: write the figures (PNG) into DIR")
     a.set_defaults(func=cmd_analyze)
 
     b = sub.add_parser("bench", help="throughput of the bulk liquid")
@@ -162,8 +191,12 @@ def build_parser():
     b.add_argument("--json", action="store_true")
     b.set_defaults(func=cmd_bench)
 
-    from analysis import model_cli
+    from . import calibrate
+    calibrate.add_parser(sub)
+
+    from analysis import compare_cli, model_cli
     model_cli.add_parser(sub)
+    compare_cli.add_parser(sub)
     return p
 
 

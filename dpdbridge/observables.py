@@ -15,6 +15,10 @@ class Observable:
     def shape(self, sim):
         return ()
 
+    def due(self, step):
+        """Whether a sampling step samples this observable too."""
+        return True
+
     def sample(self, sim, virial):
         raise NotImplementedError
 
@@ -26,7 +30,8 @@ class Temperature(Observable):
     name = "temperature"
 
     def sample(self, sim, virial):
-        v = sim.state.vel - sim.state.vel.mean(axis=0)
+        v = sim.state.vel[:sim.n_fluid]
+        v = v - v.mean(axis=0)
         return float(np.einsum("ij,ij->", v, v)) / (3 * v.shape[0] - 3)
 
 
@@ -34,7 +39,7 @@ class KineticEnergy(Observable):
     name = "kinetic_energy"
 
     def sample(self, sim, virial):
-        v = sim.state.vel
+        v = sim.state.vel[:sim.n_fluid]
         return 0.5 * float(np.einsum("ij,ij->", v, v))
 
 
@@ -52,7 +57,7 @@ class Momentum(Observable):
         return (3,)
 
     def sample(self, sim, virial):
-        return sim.state.vel.sum(axis=0)
+        return sim.state.vel[:sim.n_fluid].sum(axis=0)
 
 
 class PressureTensor(Observable):
@@ -108,11 +113,81 @@ class DensityProfileZ(Observable):
         return counts / self.bin_volume
 
 
+def _centre_periodic(x, L):
+    """Circular mean of x in a periodic interval of length L."""
+    phase = 2 * np.pi * x / L
+    return np.arctan2(np.sin(phase).mean(), np.cos(phase).mean()) * L / (2 * np.pi)
+
+
+class DensityXZ(Observable):
+    """Fluid number density averaged over y, in square bins over x and z, with the
+    liquid's centre of mass along x moved to the box centre (a droplet diffuses along
+    the wall).  Sampled every output.field_every steps (the sample's step is a multiple)."""
+
+    name = "density_xz"
+
+    def __init__(self, scene):
+        Lx, Ly, Lz = scene["box"]["size"]
+        b = scene["output"]["profile_bin"]
+        self.nx = max(1, int(round(Lx / b)))
+        self.nz = max(1, int(round(Lz / b)))
+        self.L = (Lx, Lz)
+        self.bin_volume = Lx * Ly * Lz / (self.nx * self.nz)
+        self.stride = scene["output"]["field_every"]
+
+    def shape(self, sim):
+        return (self.nx, self.nz)
+
+    def due(self, step):
+        return step % self.stride == 0
+
+    def sample(self, sim, virial):
+        p = sim.state.pos[:sim.n_fluid]
+        Lx, Lz = self.L
+        xr = np.mod(p[:, 0] - _centre_periodic(p[:, 0], Lx) + 0.5 * Lx, Lx)
+        ix = np.minimum((xr / Lx * self.nx).astype(np.int64), self.nx - 1)
+        iz = np.minimum((p[:, 2] / Lz * self.nz).astype(np.int64), self.nz - 1)
+        counts = np.bincount(ix * self.nz + iz, minlength=self.nx * self.nz).reshape(self.nx, self.nz)
+        return counts / self.bin_volume
+
+
+class SolidForce(Observable):
+    """force_NAME or force_NAME_conservative [3]: the force of the fluid on solid NAME (see
+    solids.Walls.forces); both of a step come from one evaluation."""
+
+    needs_impulse = True
+
+    def __init__(self, solid, conservative):
+        self.solid = solid
+        self.conservative = conservative
+        self.name = f"force_{solid}" + ("_conservative" if conservative else "")
+
+    def shape(self, sim):
+        return (3,)
+
+    def sample(self, sim, virial):
+        cache = getattr(sim, "_solid_forces", None)
+        if cache is None or cache[0] != sim.state.step:
+            cache = (sim.state.step, sim.walls.forces(sim))
+            sim._solid_forces = cache
+        full, cons = cache[1][self.solid]
+        return cons if self.conservative else full
+
+
 def make_observables(scene):
     table = {"temperature": Temperature, "kinetic_energy": KineticEnergy, "potential_energy": PotentialEnergy,
              "momentum": Momentum, "pressure_tensor": PressureTensor,
              "pressure_tensor_conservative": PressureTensorConservative}
     out = []
     for name in scene["output"]["observables"]:
-        out.append(DensityProfileZ(scene) if name == "density_profile_z" else table[name]())
+        if name == "density_profile_z":
+            out.append(DensityProfileZ(scene))
+        elif name == "density_xz":
+            out.append(DensityXZ(scene))
+        elif name == "solid_forces":
+            from .build import solid_bodies
+            for body, _ in solid_bodies(scene):
+                out += [SolidForce(body.name, False), SolidForce(body.name, True)]
+        else:
+            out.append(table[name]())
     return out

@@ -75,7 +75,10 @@ class RunFile:
         self.last_step = None
 
     @classmethod
-    def create(cls, path, scene_text, effects, seed, integrator, n, box, observables, shapes, dt, species_names):
+    def create(cls, path, scene_text, effects, seed, integrator, n, box, observables, shapes, dt, species_names,
+               extra=None):
+        """extra: more /parameters attributes (JSON-encoded when not a string or number;
+        numpy arrays become datasets)."""
         lock = _lock(path)
         try:
             h5 = h5py.File(path, "w", libver="latest")
@@ -90,6 +93,11 @@ class RunFile:
         par.attrs.update({"scene": scene_text, "effects": json.dumps(effects), "version": __version__,
                           "seed": int(seed), "integrator": integrator,
                           "species_names": json.dumps(list(species_names))})
+        for k, v in (extra or {}).items():
+            if isinstance(v, np.ndarray):
+                par.create_dataset(k, data=v)
+            else:
+                par.attrs[k] = v if isinstance(v, (str, int, float)) else json.dumps(v)
         # a dataset, not an attribute: SWMR allows writing a dataset in place, while
         # rewriting an attribute recreates it in /parameters' header
         par.create_dataset("rng_counter", data=np.zeros(1, dtype=np.int64))
@@ -139,6 +147,8 @@ class RunFile:
 
     def record(self, step, values):
         for o, v in zip(self.observables, values):
+            if v is None:  # not due on this step (an observable with its own stride)
+                continue
             steps, vals = self.buffer[o.name]
             steps.append(step)
             vals.append(v)

@@ -40,7 +40,16 @@ OBSERVABLES = {
     "kinetic_energy": "sum m v^2 / 2",
     "momentum": "total momentum [3]",
     "density_profile_z": "number density in bins of output.profile_bin along z, centred on the liquid's centre of mass",
+    "density_xz": "fluid number density averaged over y in bins of output.profile_bin along x and z, x centred on "
+                  "the liquid's centre of mass (sampled every output.field_every steps)",
+    "solid_forces": "per solid NAME, force_NAME and force_NAME_conservative [3]: the force of the fluid on it "
+                    "(pair forces, thermostat and reflections; pair conservative forces only)",
 }
+
+# observables that need a volume filled with fluid (meaningless with solids in the box)
+_BULK_ONLY = ("pressure_tensor", "pressure_tensor_conservative", "potential_energy")
+SOLID_GEOMETRIES = ("droplet", "bridge")
+_WALL_KEYS = ("A_sw", "theta", "theta_bottom", "theta_top", "theta_of", "A_sw_bottom", "A_sw_top", "A_sw_of")
 
 SCHEMA = {
     "fluid": {
@@ -61,13 +70,66 @@ SCHEMA = {
         "size": Key("list[float]", None, "box lengths [Lx, Ly, Lz], periodic", length=3),
     },
     "geometry": {
-        "kind": Key("str", "bulk", "initial liquid: 'bulk' fills the box, 'slab' a film normal to z with two free surfaces",
-                    choices=("bulk", "slab")),
+        "kind": Key("str", "bulk", "initial liquid: 'bulk' fills the box, 'slab' a film normal to z with two free "
+                    "surfaces, 'droplet' a cylinder (axis along y, periodic) on a flat wall at the bottom of the box, "
+                    "'bridge' a liquid bridge between two pads",
+                    choices=("bulk", "slab", "droplet", "bridge")),
         "density": Key("float", 6.05, "number density of the initial liquid", positive=True),
         "thickness": Key("float", None, "film thickness along z (slab only); 0 < thickness < Lz", optional=True, positive=True),
+        "radius": Key("float", None, "droplet only: the liquid's cross-section is that of a circle of this radius "
+                      "(it starts as a half cylinder of radius sqrt(2) R on the wall)", optional=True,
+                      positive=True),
+        "wall_thickness": Key("float", 1.0, "thickness of the solids' frozen wall particles; at least fluid.r_c",
+                              positive=True),
+        "L": Key("float", None, "bridge: pad length along x (the shear direction)", optional=True, positive=True),
+        "h": Key("float", None, "bridge: gap between the pads at u = 0", optional=True, positive=True),
+        "width": Key("float", None, "bridge, strip pads: width W along y, which must equal Ly (the strip is periodic "
+                     "along y); may be left out", optional=True, positive=True),
+        "pad": Key("str", "strip", "bridge: 'strip' (periodic along y, force per unit width) or 'square' (L x L)",
+                   choices=("strip", "square")),
+        "confinement": Key("str", "topographic", "bridge: 'topographic' (pads are blocks with vertical sides) or "
+                           "'chemical' (flat plates: the pad region at theta, the rest at theta_of)",
+                           choices=("topographic", "chemical")),
+    },
+    "wetting": {
+        "A_sw": Key("float", None, "solid-fluid amplitude A_sw of the wall (droplet); give this or theta",
+                    optional=True),
+        "theta": Key("float", None, "contact angle of the wall in degrees (droplet), turned into A_sw by the "
+                     "calibration table; give this or A_sw", optional=True, low=0.0, high=180.0),
+        "calibration": Key("str", "default", "calibration table: a name in inputs/calibration/ or a path to a "
+                           ".toml file"),
+        "theta_bottom": Key("float", None, "bridge: contact angle of the bottom pad (degrees), or give A_sw_bottom",
+                            optional=True, low=0.0, high=180.0),
+        "theta_top": Key("float", None, "bridge: contact angle of the top pad (degrees), or give A_sw_top",
+                         optional=True, low=0.0, high=180.0),
+        "theta_of": Key("float", None, "bridge, chemical confinement: contact angle of the plates around the pads "
+                        "(degrees), or give A_sw_of", optional=True, low=0.0, high=180.0),
+        "A_sw_bottom": Key("float", None, "bridge: A_sw of the bottom pad", optional=True),
+        "A_sw_top": Key("float", None, "bridge: A_sw of the top pad", optional=True),
+        "A_sw_of": Key("float", None, "bridge, chemical confinement: A_sw around the pads", optional=True),
+    },
+    "shear": {
+        "mode": Key("str", "steps", "bridge: 'steps' (quasi-static steps of du: move, equilibrate, sample), 'ramp' "
+                    "(constant velocity after run.equilibration, samples binned by u) or 'none' (pads at rest)",
+                    choices=("steps", "ramp", "none")),
+        "du": Key("float", 0.25, "displacement step (steps), or the width of the u bins (ramp)", positive=True),
+        "u_end": Key("float", None, "last displacement; give this or u_end_h", optional=True, low=0.0),
+        "u_end_h": Key("float", None, "last displacement as a multiple of geometry.h", optional=True, low=0.0),
+        "move_velocity": Key("float", 0.1, "steps: pad velocity while it moves by du", positive=True),
+        "equilibration": Key("int", 1000, "steps: steps after each move before sampling (a multiple of "
+                             "output.every)", low=0),
+        "sampling": Key("int", 4000, "steps: sampled steps at each u (a multiple of output.every)", positive=True),
+        "velocity": Key("float", 0.005, "ramp: pad velocity", positive=True),
+        "gap": Key("str", "fixed", "'fixed': the gap stays h (the model's assumption)", choices=("fixed",)),
+        "contact_layer": Key("float", 1.0, "thickness of the fluid layer next to each pad in which the contact "
+                             "lines are measured", positive=True),
+        "break_fraction": Key("float", 0.2, "the protocol stops when a pad's wet length falls below this fraction "
+                              "of L (the bridge broke or left the pad)", low=0.0, high=1.0),
     },
     "run": {
-        "steps": Key("int", None, "total number of time steps (equilibration included)", positive=True),
+        "steps": Key("int", None, "total number of time steps (equilibration included); for a bridge, the "
+                     "protocol's length when left out (a smaller value stops the run early)", optional=True,
+                     positive=True),
         "dt": Key("float", 0.01, "time step", positive=True),
         "seed": Key("int", 1, "random seed (initial state and thermostat)", low=0),
         "threads": Key("int", 0, "numba threads; 0: all cores", low=0),
@@ -88,7 +150,9 @@ SCHEMA = {
                           positive=True),
         "observables": Key("list[str]", ["temperature", "pressure_tensor"], "what to sample",
                            choices=tuple(OBSERVABLES)),
-        "profile_bin": Key("float", 0.5, "bin width of density_profile_z", positive=True),
+        "profile_bin": Key("float", 0.5, "bin width of density_profile_z and density_xz", positive=True),
+        "field_every": Key("int", 100, "steps between samples of density_xz (a multiple of output.every)",
+                           positive=True),
     },
 }
 
@@ -138,6 +202,12 @@ def _check_value(name, key, v):
                 raise SceneError(f"{name}: must be <= {key.high:g}, got {x!r}")
 
 
+# a wall is given by A_sw or by theta: an override of one drops the other
+_WALL_ALTERNATIVES = {"A_sw": "theta", "theta": "A_sw", "A_sw_bottom": "theta_bottom",
+                      "theta_bottom": "A_sw_bottom", "A_sw_top": "theta_top", "theta_top": "A_sw_top",
+                      "A_sw_of": "theta_of", "theta_of": "A_sw_of"}
+
+
 def parse_override(text):
     """'section.key=value' -> (section, key, value); the value is read as TOML, else a string."""
     if "=" not in text:
@@ -175,6 +245,8 @@ def parse(text, origin="scene", overrides=()):
         if not isinstance(raw[section], dict):
             raise SceneError(f"{section}: must be a table")
         raw[section][key] = value
+        if section == "wetting" and key in _WALL_ALTERNATIVES:  # A_sw replaces theta, and back
+            raw[section].pop(_WALL_ALTERNATIVES[key], None)
     return resolve(raw)
 
 
@@ -277,13 +349,156 @@ def _check_relations(scene):
         run["lambda"] = 0.5
     elif run["integrator"] != "mvv" and run["lambda"] is not None:
         raise SceneError(f"run.lambda: only used by run.integrator = 'mvv', not {run['integrator']!r}; leave it out")
-    if run["equilibration"] >= run["steps"]:
+    if run["steps"] is None and geo["kind"] != "bridge":
+        raise SceneError("run.steps: required key is missing")
+    if run["steps"] is not None and run["equilibration"] >= run["steps"]:
         raise SceneError(f"run.equilibration: must be < run.steps ({run['steps']}), got {run['equilibration']}")
     if "potential_energy" in out["observables"] and fl["B"] != 0 and fl["density_kernel"] == "lucy":
         raise SceneError("output.observables: potential_energy has no meaning with fluid.density_kernel = 'lucy' "
                          "(the LAMMPS force is not conservative); use 'warren'")
     if "density_profile_z" in out["observables"] and out["profile_bin"] > box["size"][2] / 4:
         raise SceneError(f"output.profile_bin: must be <= Lz/4 = {box['size'][2] / 4:g}")
+    if out["field_every"] % out["every"]:
+        raise SceneError(f"output.field_every: must be a multiple of output.every ({out['every']}), "
+                         f"got {out['field_every']}")
+    _check_solids(scene, rlist)
+
+
+def _check_solids(scene, rlist):
+    fl, box, geo, wet, out = (scene[s] for s in ("fluid", "box", "geometry", "wetting", "output"))
+    kind = geo["kind"]
+    if kind != "bridge":
+        for k, v in scene["shear"].items():
+            if k in ("u_end", "u_end_h") and v is not None:
+                raise SceneError(f"shear.{k}: only for geometry.kind = 'bridge'")
+        for k in ("L", "h", "width"):
+            if geo[k] is not None:
+                raise SceneError(f"geometry.{k}: only for geometry.kind = 'bridge'")
+    if kind not in SOLID_GEOMETRIES:
+        for k in _WALL_KEYS:
+            if wet[k] is not None:
+                raise SceneError(f"wetting.{k}: only for a geometry with solids ({', '.join(SOLID_GEOMETRIES)}), "
+                                 f"not {kind!r}")
+        for name in ("density_xz", "solid_forces"):
+            if name in out["observables"]:
+                raise SceneError(f"output.observables: {name} needs solids (geometry.kind droplet), not {kind!r}")
+        return
+    bad = [o for o in out["observables"] if o in _BULK_ONLY]
+    if bad:
+        raise SceneError(f"output.observables: {', '.join(bad)} need(s) a box filled with fluid; with solids use "
+                         "temperature, kinetic_energy, momentum, density_xz, solid_forces")
+    if geo["wall_thickness"] < fl["r_c"]:
+        raise SceneError(f"geometry.wall_thickness: must be >= fluid.r_c = {fl['r_c']:g} (a thinner wall lets the "
+                         f"fluid see through it), got {geo['wall_thickness']:g}")
+    if out["checkpoint"] % out["every"]:
+        raise SceneError(f"output.checkpoint: must be a multiple of output.every ({out['every']}) with solids, so "
+                         f"that a resumed run samples the solids' forces as the straight run does")
+    fl["solid_A"] = {}
+    if kind == "droplet":
+        if geo["radius"] is None:
+            raise SceneError("geometry.radius: required for geometry.kind = 'droplet'")
+        R, t = geo["radius"], geo["wall_thickness"]
+        Lx, Ly, Lz = box["size"]
+        if Lx < 2 * R + 2 * rlist:
+            raise SceneError(f"geometry.radius: the droplet (2R = {2 * R:g}) needs Lx >= 2R + 2 (r_c + skin) = "
+                             f"{2 * R + 2 * rlist:g}")
+        if Lx < 2 * math.sqrt(2) * R + 2 * rlist or Lz < t + math.sqrt(2) * R + 2 * rlist:
+            raise SceneError(f"geometry.radius: the droplet starts as a half cylinder of radius sqrt(2) R = "
+                             f"{math.sqrt(2) * R:.3g} on the wall, which needs Lx >= {2 * math.sqrt(2) * R + 2 * rlist:.3g} "
+                             f"and Lz >= wall_thickness + sqrt(2) R + 2 (r_c + skin) = "
+                             f"{t + math.sqrt(2) * R + 2 * rlist:.3g}; got {Lx:g} x {Lz:g}")
+        fl["solid_A"]["wall"] = wall_amplitude(scene, "A_sw", "theta")
+    elif kind == "bridge":
+        _check_bridge(scene, rlist)
+
+
+def _check_bridge(scene, rlist):
+    fl, box, geo, wet, sh, run, out = (scene[s] for s in ("fluid", "box", "geometry", "wetting", "shear", "run",
+                                                           "output"))
+    for k in ("L", "h"):
+        if geo[k] is None:
+            raise SceneError(f"geometry.{k}: required for geometry.kind = 'bridge'")
+    L, h, t = geo["L"], geo["h"], geo["wall_thickness"]
+    Lx, Ly, Lz = box["size"]
+    if h < 2 * fl["r_c"]:
+        raise SceneError(f"geometry.h: a gap of {h:g} is below the smallest the model resolves, 2 r_c = "
+                         f"{2 * fl['r_c']:g} (the liquid would be all interface; the two pads would see each other)")
+    if geo["pad"] == "strip":
+        if geo["width"] is not None and abs(geo["width"] - Ly) > 1e-9:
+            raise SceneError(f"geometry.width: a strip is periodic along y, so its width is Ly = {Ly:g}, got "
+                             f"{geo['width']:g}")
+    elif geo["width"] is not None:
+        raise SceneError("geometry.width: only for geometry.pad = 'strip' (square pads are L x L)")
+    for k in ("A_sw", "theta"):
+        if wet[k] is not None:
+            raise SceneError(f"wetting.{k}: a bridge has theta_bottom, theta_top (or A_sw_bottom, A_sw_top)")
+    if sh["u_end"] is not None and sh["u_end_h"] is not None:
+        raise SceneError("shear: give one of u_end and u_end_h")
+    u_end = sh["u_end"] if sh["u_end"] is not None else (sh["u_end_h"] or 0.0) * h
+    if sh["mode"] != "none" and u_end <= 0:
+        raise SceneError("shear.u_end: give the last displacement (shear.u_end or shear.u_end_h), or "
+                         "shear.mode = 'none'")
+    if sh["mode"] == "none":
+        u_end = 0.0
+    sh["u_end_resolved"] = u_end
+    margin = 2 * rlist + 0.5 * h
+    need_x = L + u_end + 2 * margin
+    if Lx < need_x:
+        raise SceneError(f"box.size: Lx = {Lx:g} is too short for the pads and the shear: needs >= L + u_end + "
+                         f"2 (2 (r_c + skin) + h/2) = {need_x:g}")
+    if geo["pad"] == "square" and Ly < L + 2 * margin:
+        raise SceneError(f"box.size: Ly = {Ly:g} is too short for square pads: needs >= L + 2 (2 (r_c + skin) + h/2) = "
+                         f"{L + 2 * margin:g}")
+    need_z = h + 2 * t + 4 * rlist
+    if Lz < need_z:
+        raise SceneError(f"box.size: Lz = {Lz:g} is too short: needs >= h + 2 wall_thickness + 4 (r_c + skin) = "
+                         f"{need_z:g}")
+    for k in ("equilibration",):
+        if run[k] % out["every"]:
+            raise SceneError(f"run.{k}: must be a multiple of output.every ({out['every']}) for a bridge")
+    for k in ("equilibration", "sampling"):
+        if sh[k] % out["every"]:
+            raise SceneError(f"shear.{k}: must be a multiple of output.every ({out['every']})")
+    fl["solid_A"]["bottom"] = wall_amplitude(scene, "A_sw_bottom", "theta_bottom")
+    fl["solid_A"]["top"] = wall_amplitude(scene, "A_sw_top", "theta_top")
+    if geo["confinement"] == "chemical":
+        fl["solid_A"]["bottom_of"] = fl["solid_A"]["top_of"] = wall_amplitude(scene, "A_sw_of", "theta_of")
+    else:
+        for k in ("A_sw_of", "theta_of"):
+            if wet[k] is not None:
+                raise SceneError(f"wetting.{k}: only for geometry.confinement = 'chemical'")
+
+
+def wall_amplitude(scene, a_key, theta_key):
+    """A_sw of a wall from wetting.<a_key> or, through the calibration table, wetting.<theta_key>."""
+    from . import calibration
+
+    wet = scene["wetting"]
+    a, th = wet[a_key], wet[theta_key]
+    if (a is None) == (th is None):
+        raise SceneError(f"wetting: give exactly one of {a_key} and {theta_key}")
+    if a is not None:
+        return float(a)
+    try:
+        table = calibration.load(wet["calibration"])
+        table.check_liquid(scene["fluid"])
+        return table.a_sw(th)
+    except calibration.CalibrationError as e:
+        raise SceneError(f"wetting.{theta_key}: {e}") from None
+
+
+def species_table(scene):
+    """(names, A matrix) of the fluid's species followed by the solids' wall species; a
+    wall species meets every fluid species with its A_sw and other walls with 0 (wall
+    particles are never paired with each other)."""
+    fl = scene["fluid"]
+    names = list(fl["species"]) + list(fl.get("solid_A", {}))
+    A = np.zeros((len(names), len(names)))
+    nf = len(fl["species"])
+    A[:nf, :nf] = pair_matrix(fl)
+    for k, a in enumerate(fl.get("solid_A", {}).values()):
+        A[:nf, nf + k] = A[nf + k, :nf] = a
+    return names, A
 
 
 def dumps(scene):
@@ -292,7 +507,7 @@ def dumps(scene):
     for section, values in scene.items():
         lines.append(f"[{section}]")
         for k, v in values.items():
-            if v is None:
+            if v is None or (section, k) in (("fluid", "solid_A"), ("shear", "u_end_resolved")):  # derived
                 continue
             lines.append(f"{k} = {_toml_value(v)}")
         lines.append("")

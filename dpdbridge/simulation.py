@@ -1,5 +1,6 @@
 """A run: the scene's terms assembled into a step, the loop, sampling and checkpoints."""
 
+import json
 import math
 import signal
 import sys
@@ -13,6 +14,7 @@ from .forcefield import Fluid, ForceField, State
 from .integrators import make_integrator
 from .neighbours import NeighbourList
 from .observables import make_observables
+from .solids import Walls
 
 
 # Steps between re-sorts of the particles into cell order: diffusion (D ~ 0.1 r_c^2/tau)
@@ -57,10 +59,11 @@ class RunError(RuntimeError):
 
 def fluid_from_scene(scene):
     fl = scene["fluid"]
-    return Fluid(A=scenes.pair_matrix(fl), B=fl["B"], r_c=fl["r_c"], r_d=fl["r_d"], gamma=fl["gamma"],
+    names, A = scenes.species_table(scene)
+    return Fluid(A=A, B=fl["B"], r_c=fl["r_c"], r_d=fl["r_d"], gamma=fl["gamma"],
                  kT=fl["kT"], kernel=fl["density_kernel"],
                  gravity=None if fl["gravity"] is None else np.asarray(fl["gravity"], dtype=float),
-                 species=tuple(fl["species"]))
+                 species=tuple(names))
 
 
 def set_threads(threads):
@@ -76,37 +79,123 @@ class Simulation:
     >>> sim.advance(100)
     """
 
-    def __init__(self, scene, state=None, list_reference=None):
+    def __init__(self, scene, state=None, list_reference=None, layout=None, wall_density=None):
+        """state, list_reference, layout (the solids' particle ranges, /parameters/solids)
+        and wall_density (/parameters/wall_density: the wall-wall part of the wall
+        particles' density, computed at the start; recomputing it from moved pads would
+        round differently) continue a run; without state the initial state is built."""
         self.scene = scene
         self.fluid = fluid_from_scene(scene)
         run = scene["run"]
         self.box = np.asarray(scene["box"]["size"], dtype=np.float64)
         self.periodic = np.array([True, True, True])
         self.volume = float(np.prod(self.box))
-        self.forcefield = ForceField(self.fluid, self.box, self.periodic, run["seed"])
+        if state is None:
+            state, solids = build.initial_state(scene, np.random.default_rng(run["seed"]))
+        else:
+            solids = [body for body, _ in build.solid_bodies(scene)]
+            for body in solids:
+                body.start, body.stop = layout[body.name]
+        self.walls = None
+        self.n_fluid = state.n
+        if solids:
+            self.n_fluid = solids[0].start
+            self.walls = Walls(solids, self.n_fluid, self.box, self.periodic)
+            if wall_density is None:
+                self.walls.static_density(state.pos, self.fluid, self.box, self.periodic, run["skin"])
+            else:
+                self.walls.rho_static = np.ascontiguousarray(wall_density)
+        self.forcefield = ForceField(self.fluid, self.box, self.periodic, run["seed"], walls=self.walls)
         self.neighbours = NeighbourList(self.box, self.periodic, self.fluid.r_c, run["skin"],
-                                        sweep=run["integrator"] == "shardlow" and self.fluid.thermostat)
+                                        sweep=run["integrator"] == "shardlow" and self.fluid.thermostat,
+                                        solid_from=None if self.walls is None else self.n_fluid)
         self.integrator = make_integrator(run["integrator"], self.forcefield, run["dt"], run["lambda"])
         self.observables = make_observables(scene)
+        self.protocol = None
+        self.stages = None
+        if scene["geometry"]["kind"] == "bridge":
+            self._setup_bridge(state)
         self.needs_virial = any(o.needs_virial for o in self.observables)
-        if state is None:
-            state = build.initial_state(scene, np.random.default_rng(run["seed"]))
+        self.needs_impulse = any(getattr(o, "needs_impulse", False) for o in self.observables)
+        self.state = state
+        if list_reference is None:
             self.neighbours.update(state.pos)
-            self.state = state
             self.integrator.initial_forces(state, self.neighbours)
         else:
-            self.state = state
-            if list_reference is not None:
-                self.neighbours.build(list_reference)
+            self.neighbours.build(list_reference)
             self.neighbours.update(state.pos)
+
+    def _setup_bridge(self, state):
+        from . import shear
+
+        scene = self.scene
+        self.protocol = shear.Protocol(scene)
+        self.bridge = build.bridge_geometry(scene)
+        if scene["shear"]["mode"] != "none":
+            self.walls.drive = shear.PadDrive(self.protocol)
+            self.walls.drive.attach(self.walls, state)
+        probe = shear.BridgeProbe(scene, self.bridge)
+        self.stages = shear.Stages(self.protocol, probe, self.bridge, 0.5 * scene["geometry"]["density"],
+                                   scene["shear"]["break_fraction"])
+        series, summary = self.stages.observables()
+        have = {o.name for o in self.observables}
+        from .observables import SolidForce
+        forces = [SolidForce(b, c) for b in ("top", "bottom") for c in (False, True)
+                  if f"force_{b}" + ("_conservative" if c else "") not in have]
+        self.observables = self.observables + series + forces + summary
+
+    def total_steps(self):
+        """run.steps, or for a bridge the protocol's length (run.steps may stop it earlier)."""
+        steps = self.scene["run"]["steps"]
+        if self.protocol is None:
+            return steps
+        return self.protocol.total if steps is None else min(steps, self.protocol.total)
+
+    def bridge_parameters(self):
+        """What the analysis needs to know about a bridge (stored as /parameters/bridge)."""
+        from . import calibration
+
+        sc = self.scene
+        g = self.bridge
+        wet = sc["wetting"]
+        table = None
+        try:
+            table = calibration.load(wet["calibration"])
+            table.check_liquid(sc["fluid"])
+        except calibration.CalibrationError:
+            table = None
+        A = sc["fluid"]["solid_A"]
+
+        def angle(key, solid):
+            if wet[key] is not None:
+                return wet[key]
+            return None if table is None else table.theta_of(A[solid])
+
+        return {"L": g["L"], "h": g["h"], "width": sc["box"]["size"][1] if g["pad"] == "strip" else None,
+                "pad": g["pad"], "confinement": g["confinement"],
+                "theta_bottom": angle("theta_bottom", "bottom"), "theta_top": angle("theta_top", "top"),
+                "theta_of": angle("theta_of", "bottom_of") if g["confinement"] == "chemical" else None,
+                "A_sw_bottom": A["bottom"], "A_sw_top": A["top"], "A_sw_of": A.get("bottom_of"),
+                "surface_tension": None if table is None else table.surface_tension,
+                "surface_tension_err": None if table is None else table.surface_tension_err,
+                "liquid_density": sc["geometry"]["density"], "contact_level": self.stages.level,
+                "x_edges": self.stages.probe.edges.tolist(), "x_centre": g["x_centre"],
+                "z_bottom": g["z_bottom"], "z_top": g["z_top"], "u_end": self.protocol.u_end}
+
+    def layout(self):
+        """{solid name: (start, stop)}: where each solid's particles are (stored in the output)."""
+        return {} if self.walls is None else {s.name: (s.start, s.stop) for s in self.walls.solids}
 
     def effects(self):
         """What this run computes, in words (printed at start, stored in the output)."""
-        eff = self.forcefield.effects() + self.integrator.describe()
+        eff = self.forcefield.effects() + ([] if self.walls is None else self.walls.describe())
+        eff += self.integrator.describe()
         eff.append("observables: " + (", ".join(o.name for o in self.observables) or "none"))
         return eff
 
     def is_sampling_step(self, step):
+        if self.protocol is not None:
+            return self.protocol.is_sampling(step)
         out = self.scene["output"]
         return step > self.scene["run"]["equilibration"] and step % out["every"] == 0
 
@@ -116,6 +205,8 @@ class Simulation:
         run does it where the straight run did."""
         st = self.state
         perm = self.neighbours.cell_order(st.pos)
+        if self.walls is not None:  # walls never move relative to each other: only the fluid
+            perm = np.concatenate([perm[perm < self.n_fluid], np.arange(self.n_fluid, st.n)])
         for name in ("pos", "vel", "force", "species", "tag"):
             setattr(st, name, np.ascontiguousarray(getattr(st, name)[perm]))
         self.neighbours.build(st.pos)
@@ -127,21 +218,58 @@ class Simulation:
         nxt = self.state.step + 1
         sampling = self.is_sampling_step(nxt) and self.observables
         virial = np.zeros((self.state.n, 12)) if sampling and self.needs_virial else None
-        self.integrator.step(self.state, self.neighbours, virial)
-        self.check_health()
+        if self.walls is not None:
+            self.walls.impulse = np.zeros((self.state.n, 3)) if sampling and self.needs_impulse else None
+        stuck = self.integrator.step(self.state, self.neighbours, virial)
+        self.check_health(stuck)
+        if self.walls is not None and not sampling and nxt % self.scene["output"]["every"] == 0:
+            # the reflection force of a sample is the mean over the output.every steps before
+            # it: drop what came before (so a run resumed from any checkpoint does the same)
+            self.walls.momentum[:] = 0.0
+            self.walls.momentum_steps = 0
         if sampling:
-            return [o.sample(self, virial) for o in self.observables]
+            values = [o.sample(self, virial) if o.due(nxt) else None for o in self.observables]
+            if self.stages is not None:
+                values = self._stage_values(nxt, values)
+            return values
         return None
 
-    def check_health(self):
+    def _stage_values(self, step, values):
+        """Add this sample to its stage; at a stage's end fill in the qs_* summary."""
+        named = {o.name: v for o, v in zip(self.observables, values)}
+        self.stages.add(named)
+        if self.protocol.is_stage_end(step):
+            summ = self.stages.summary()
+            values = [summ[o.name] if o.name in summ else v for o, v in zip(self.observables, values)]
+        return values
+
+    def restore_stage(self, h5):
+        """After a resume: re-add the samples of the unfinished stage from the output."""
+        if self.stages is None:
+            return
+        names = ("u", "gap", "force_top", "force_bottom", "force_top_conservative", "force_bottom_conservative",
+                 "contact_density_bottom", "contact_density_top")
+        steps = h5["observables"]["u"]["step"][:]
+        done = h5["observables"]["qs_u"]["step"][:]
+        after = done[-1] if done.size else 0
+        rows = np.flatnonzero((steps > after) & (steps <= self.state.step))
+        data = {k: h5["observables"][k]["value"][rows[0]:rows[-1] + 1] if rows.size else [] for k in names}
+        for r in range(rows.size):
+            self.stages.add({k: data[k][r] for k in names})
+
+    def check_health(self, stuck=0):
         """Stop with a RunError, saying what happened and what to change, when the step
         just taken left non-finite numbers, moved a particle farther than the list skin,
         heated the liquid beyond the tolerance, or packed particles beyond physical bounds.
         A few passes over the arrays; the step itself costs hundreds of times more."""
         st, run = self.state, self.scene["run"]
         dt = run["dt"]
-        finite, vmax2, v2sum = _health(st.vel, st.force)
+        nf = self.n_fluid
+        finite, vmax2, v2sum = _health(st.vel[:nf], st.force)
         where = f"step {st.step}"
+        if stuck:
+            raise RunError(f"{where}: {stuck} fluid particle(s) inside a solid after the reflection: they moved too "
+                           f"far in one step; reduce run.dt (now {dt:g}) to {dt / 2:g} or less")
         if not finite:
             raise RunError(f"{where}: non-finite velocities or forces; the integration blew up: reduce run.dt "
                            f"(now {dt:g}) to {dt / 2:g} or less")
@@ -152,7 +280,7 @@ class Simulation:
                            f"{dt / 2:g} or less")
         f = self.fluid
         if f.thermostat and st.step > max(run["equilibration"], HEALTH_GRACE_STEPS):
-            T = v2sum / (3 * st.n - 3)
+            T = v2sum / (3 * nf - 3)
             if abs(T / f.kT - 1.0) > run["temperature_tolerance"]:
                 raise RunError(f"{where}: kinetic temperature {T:.4g} is more than {100 * run['temperature_tolerance']:g} % "
                                f"from kT = {f.kT:g} (run.temperature_tolerance): reduce run.dt (now {dt:g})")
@@ -178,8 +306,9 @@ def _interrupt_flag():  # a handler that only raises a flag, so a step is never 
     return flag, handler
 
 
-def run(scene, path, total_steps, resume=False, quiet=False, log=print):
-    """Run `scene` up to `total_steps`, writing `path`; with resume=True continue `path`.
+def run(scene, path, total_steps=None, resume=False, quiet=False, log=print):
+    """Run `scene` up to `total_steps` (default: run.steps, or a bridge's protocol), writing
+    `path`; with resume=True continue `path`.
 
     Returns the Simulation.  SIGINT and SIGTERM end the run after the current step, with a
     checkpoint.
@@ -190,21 +319,31 @@ def run(scene, path, total_steps, resume=False, quiet=False, log=print):
     if resume:
         with output.open_run(path) as h5:
             step, pos, vel, force, species, tag, ref = output.read_last_frame(h5)
+            layout = json.loads(h5["parameters"].attrs.get("solids", "{}"))
+            wall_density = h5["parameters"]["wall_density"][:] if "wall_density" in h5["parameters"] else None
         state = State(pos=np.ascontiguousarray(pos), vel=np.ascontiguousarray(vel), species=species, tag=tag,
                       force=np.ascontiguousarray(force), step=step)
-        sim = Simulation(scene, state, list_reference=ref)
+        sim = Simulation(scene, state, list_reference=ref, layout=layout, wall_density=wall_density)
         sim.interrupted = False
+        total_steps = total_steps or sim.total_steps()
         if step >= total_steps:
             log(f"{path} is already at step {step} (>= {total_steps}): nothing to run; raise --steps to go on")
             return sim
         out = output.RunFile.reopen(path, sim.observables, scene["run"]["dt"], step)
+        sim.restore_stage(out.h5)
         log(f"resuming {path} at step {step} of {total_steps}")
     else:
         sim = Simulation(scene)
+        total_steps = total_steps or sim.total_steps()
         shapes = [o.shape(sim) for o in sim.observables]
+        extra = {"n_fluid": sim.n_fluid, "solids": sim.layout()}
+        if sim.walls is not None:
+            extra["wall_density"] = sim.walls.rho_static
+        if sim.protocol is not None:
+            extra["bridge"] = sim.bridge_parameters()
         out = output.RunFile.create(path, scenes.dumps(scene), sim.effects(), scene["run"]["seed"],
                                     scene["run"]["integrator"], sim.state.n, sim.box, sim.observables, shapes,
-                                    scene["run"]["dt"], sim.fluid.species)
+                                    scene["run"]["dt"], sim.fluid.species, extra=extra)
         out.checkpoint(sim.state, sim.neighbours.ref)
     st = sim.state
     log(f"{st.n} particles, box {' x '.join(f'{x:g}' for x in sim.box)}, dt {scene['run']['dt']:g}, "
@@ -225,9 +364,13 @@ def run(scene, path, total_steps, resume=False, quiet=False, log=print):
                 raise
             if values is not None:
                 out.record(st.step, values)
-            if st.step % every_ckpt == 0 or st.step == total_steps:
+            stopped = sim.stages is not None and sim.stages.stop_reason is not None
+            if st.step % every_ckpt == 0 or st.step == total_steps or stopped:
                 out.checkpoint(st, sim.neighbours.ref)
             bar.update(1)
+            if stopped:
+                log(f"protocol stopped at step {st.step}, {sim.stages.stop_reason}")
+                break
         if flag["stop"]:
             out.checkpoint(st, sim.neighbours.ref)
             log(f"interrupted at step {st.step}: checkpoint written; continue with --resume {path}")
