@@ -46,15 +46,19 @@ def _liquid_positions(scene, rng):
         pos = lattice_fill(lo, hi, n, rng)
         return pos[_spatial_order(pos, scene["fluid"]["r_c"] + scene["run"]["skin"])]
     elif geo["kind"] == "droplet":
-        # a half cylinder on the wall (90 degrees) with the area of the circle of radius R:
-        # it has less far to go to any contact angle than a circle touching the wall
-        R, t = np.sqrt(2.0) * geo["radius"], geo["wall_thickness"]
-        centre = np.array([0.5 * box[0], 0.0, t])
-        lo = np.array([centre[0] - R, 0.0, t + 0.05])
-        hi = np.array([centre[0] + R, box[1], t + R])
+        # a circular cap at geometry.initial_angle with the area of the circle of radius R
+        # (by default a half cylinder, 90 degrees): a start near the final angle saves the
+        # slow spreading (or beading) of the droplet
+        t = geo["wall_thickness"]
+        th = np.radians(geo["initial_angle"])
+        r = geo["radius"] * np.sqrt(np.pi / (th - np.sin(th) * np.cos(th)))
+        centre = np.array([0.5 * box[0], 0.0, t - r * np.cos(th)])
+        half = r if th >= np.pi / 2 else r * np.sin(th)
+        lo = np.array([centre[0] - half, 0.0, t + 0.05])
+        hi = np.array([centre[0] + half, box[1], centre[2] + r])
         n = int(round(geo["density"] * np.prod(hi - lo)))
         pos = lattice_fill(lo, hi, n, rng)
-        pos = pos[(pos[:, 0] - centre[0]) ** 2 + (pos[:, 2] - centre[2]) ** 2 < R * R]
+        pos = pos[(pos[:, 0] - centre[0]) ** 2 + (pos[:, 2] - centre[2]) ** 2 < r * r]
         return pos[_spatial_order(pos, scene["fluid"]["r_c"] + scene["run"]["skin"])]
     n = int(round(geo["density"] * np.prod(hi - lo)))
     pos = lattice_fill(lo, hi, n, rng)

@@ -149,6 +149,18 @@ def main(args):
     paths = run_sweep(scene_path, overrides, a_values, workdir, args.jobs, steps, log)
     wall = time.time() - t0
     results = [droplet.analyze(p, discard=scene["run"]["equilibration"]) for p in paths]
+    for extra_run in args.include or []:
+        with output.open_run(extra_run) as h5:
+            other = scenes.parse(h5["parameters"].attrs["scene"], origin=f"{extra_run}:/parameters/scene")
+        try:
+            calibration.Table("", np.zeros(2), np.zeros(2), np.zeros(2),
+                              {k: other["fluid"][k] for k in calibration.LIQUID_KEYS}, 0, 0, "").check_liquid(
+                scene["fluid"], key=f"--include {extra_run}")
+        except calibration.CalibrationError as e:
+            raise scenes.SceneError(str(e)) from None
+        r = droplet.analyze(extra_run, discard=other["run"]["equilibration"])
+        r["included"] = str(extra_run)
+        results.append(r)
     for r in results:
         log(f"A_sw = {r['A_sw']:7.2f}: " + ("film (complete wetting)" if r["film"] else
                                           f"theta = {r['contact_angle']:6.2f} +- {r['contact_angle_err']:.2f} deg")
@@ -186,6 +198,9 @@ def add_parser(sub):
     c.add_argument("--jobs", type=int, default=max(1, os.cpu_count() or 1), help="runs at a time (one thread each)")
     c.add_argument("--workdir", help="where the runs go (default: TABLE_runs/ next to the table)")
     c.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scene key in every run")
+    c.add_argument("--include", nargs="+", metavar="RUN.h5",
+                   help="finished droplet runs of the same liquid to add to the table (e.g. another sweep's, "
+                        "started from another angle)")
     c.add_argument("--surface-tension", type=float, nargs=2, metavar=("VALUE", "ERR"),
                    help="the liquid's measured surface tension, stored with the table")
     c.add_argument("--surface-tension-source", default="given on the command line")

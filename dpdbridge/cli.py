@@ -191,8 +191,9 @@ def build_parser():
     b.add_argument("--json", action="store_true")
     b.set_defaults(func=cmd_bench)
 
-    from . import calibrate
+    from . import calibrate, export
     calibrate.add_parser(sub)
+    export.add_parser(sub)
 
     from analysis import compare_cli, model_cli
     model_cli.add_parser(sub)

@@ -105,7 +105,7 @@ def _pair_scalar(pos, vel, species, tag, i, j, box, half, A, rc2, inv_rc, rho, B
     on i is (f_c + f_t) (dx, dy, dz) / r.  The one formula of the model's pair force."""
     dx, dy, dz = _separation(pos, i, j, box, half)
     r2 = dx * dx + dy * dy + dz * dz
-    if r2 >= rc2:
+    if r2 >= rc2 or r2 == 0.0:  # coincident particles: no direction, no force
         return False, 0.0, dx, dy, dz, 0.0, 0.0
     r = math.sqrt(r2)
     wc = 1.0 - r * inv_rc
@@ -278,7 +278,7 @@ def _ou_sweep_colour(tasks, slab_start, members, pos, vel, tag, sweep_count, swe
                 j = sweep_index[i, k]
                 dx, dy, dz = _separation(pos, i, j, box, half)
                 r2 = dx * dx + dy * dy + dz * dz
-                if r2 >= rc2:
+                if r2 >= rc2 or r2 == 0.0:
                     continue
                 r = math.sqrt(r2)
                 inv_r = 1.0 / r

@@ -79,6 +79,8 @@ SCHEMA = {
         "radius": Key("float", None, "droplet only: the liquid's cross-section is that of a circle of this radius "
                       "(it starts as a half cylinder of radius sqrt(2) R on the wall)", optional=True,
                       positive=True),
+        "initial_angle": Key("float", 90.0, "droplet only: the liquid starts as a circular cap at this contact "
+                             "angle (degrees) with the area of a circle of geometry.radius", low=5.0, high=175.0),
         "wall_thickness": Key("float", 1.0, "thickness of the solids' frozen wall particles; at least fluid.r_c",
                               positive=True),
         "L": Key("float", None, "bridge: pad length along x (the shear direction)", optional=True, positive=True),
@@ -120,7 +122,15 @@ SCHEMA = {
                              "output.every)", low=0),
         "sampling": Key("int", 4000, "steps: sampled steps at each u (a multiple of output.every)", positive=True),
         "velocity": Key("float", 0.005, "ramp: pad velocity", positive=True),
-        "gap": Key("str", "fixed", "'fixed': the gap stays h (the model's assumption)", choices=("fixed",)),
+        "gap": Key("str", "fixed", "'fixed': the gap stays h (the model's assumption); 'free' (steps only): after "
+                   "each stage the top pad moves in z, during the next move, by shear.gap_compliance x (mean normal "
+                   "force - shear.load), at most h/20, as the paper's Surface Evolver runs update h(u)",
+                   choices=("fixed", "free")),
+        "load": Key("float", 0.0, "free gap: the normal force on the top pad to reach (kT/r_c; > 0 pushes the "
+                    "pads apart)"),
+        "gap_compliance": Key("float", None, "free gap: gap change per unit of normal-force excess (r_c^2/kT); "
+                              "default h^2 / (8 gamma L W), gamma = 7.5 (the default liquid's surface tension)",
+                              optional=True, positive=True),
         "contact_layer": Key("float", 1.0, "thickness of the fluid layer next to each pad in which the contact "
                              "lines are measured", positive=True),
         "break_fraction": Key("float", 0.2, "the protocol stops when a pad's wet length falls below this fraction "
@@ -402,11 +412,14 @@ def _check_solids(scene, rlist):
         if Lx < 2 * R + 2 * rlist:
             raise SceneError(f"geometry.radius: the droplet (2R = {2 * R:g}) needs Lx >= 2R + 2 (r_c + skin) = "
                              f"{2 * R + 2 * rlist:g}")
-        if Lx < 2 * math.sqrt(2) * R + 2 * rlist or Lz < t + math.sqrt(2) * R + 2 * rlist:
-            raise SceneError(f"geometry.radius: the droplet starts as a half cylinder of radius sqrt(2) R = "
-                             f"{math.sqrt(2) * R:.3g} on the wall, which needs Lx >= {2 * math.sqrt(2) * R + 2 * rlist:.3g} "
-                             f"and Lz >= wall_thickness + sqrt(2) R + 2 (r_c + skin) = "
-                             f"{t + math.sqrt(2) * R + 2 * rlist:.3g}; got {Lx:g} x {Lz:g}")
+        th = math.radians(geo["initial_angle"])
+        r = R * math.sqrt(math.pi / (th - math.sin(th) * math.cos(th)))
+        width = 2 * (r if th >= math.pi / 2 else r * math.sin(th))
+        height = r * (1 - math.cos(th))
+        if Lx < width + 2 * rlist or Lz < t + height + 2 * rlist:
+            raise SceneError(f"geometry.radius: the droplet starts as a cap {width:.3g} wide and {height:.3g} high "
+                             f"(geometry.initial_angle = {geo['initial_angle']:g}), which needs Lx >= "
+                             f"{width + 2 * rlist:.3g} and Lz >= {t + height + 2 * rlist:.3g}; got {Lx:g} x {Lz:g}")
         fl["solid_A"]["wall"] = wall_amplitude(scene, "A_sw", "theta")
     elif kind == "bridge":
         _check_bridge(scene, rlist)
@@ -441,6 +454,13 @@ def _check_bridge(scene, rlist):
     if sh["mode"] == "none":
         u_end = 0.0
     sh["u_end_resolved"] = u_end
+    if sh["gap"] == "free" and sh["mode"] != "steps":
+        raise SceneError(f"shear.gap: 'free' needs shear.mode = 'steps' (the gap is updated between stages), "
+                         f"not {sh['mode']!r}")
+    if sh["gap"] == "fixed":
+        for k in ("gap_compliance",):
+            if sh[k] is not None:
+                raise SceneError(f"shear.{k}: only for shear.gap = 'free'")
     margin = 2 * rlist + 0.5 * h
     need_x = L + u_end + 2 * margin
     if Lx < need_x:

@@ -112,13 +112,44 @@ class Protocol:
 
 
 class PadDrive:
-    """Moves the top pad along x as the protocol says (an effect only when it shears)."""
+    """Moves the top pad along x as the protocol says (an effect only when it shears), and
+    with a free gap along z as well: z_start[k] is the pad's z offset at the start of
+    stage k and dz[k] what it moves during stage k's move phase (planned at the end of
+    stage k - 1, stored as qs_pad_z / qs_pad_dz so that a resume moves it alike)."""
 
-    def __init__(self, protocol, solid="top"):
+    def __init__(self, protocol, solid="top", free_gap=None):
         self.protocol = protocol
         self.solid = solid
         self.base_lo = None
         self.base_hi = None
+        self.free_gap = free_gap        # None, or (compliance, load, max step)
+        self.z_start = [0.0]
+        self.dz = [0.0]
+
+    def z(self, step):
+        """The pad's z offset after `step` steps (0 with a fixed gap)."""
+        if self.free_gap is None:
+            return 0.0
+        p = self.protocol
+        k = min(int(np.searchsorted(p.end, step, side="right")), p.nstages - 1)
+        if k >= len(self.z_start):
+            return self.z_start[-1] + self.dz[-1]
+        n_move = p.move_end[k] - p.start[k]
+        if n_move == 0 or step >= p.move_end[k]:
+            return self.z_start[k] + self.dz[k]
+        return self.z_start[k] + self.dz[k] * (step - p.start[k]) / n_move
+
+    def plan(self, mean_fz):
+        """At a stage's end: the z move of the next stage, from the stage's mean normal force."""
+        c, load, cap = self.free_gap
+        z_now = self.z_start[-1] + self.dz[-1]
+        self.z_start.append(z_now)
+        self.dz.append(float(np.clip(c * (mean_fz - load), -cap, cap)))
+        return z_now, self.dz[-1]
+
+    def restore(self, z_start, dz):
+        self.z_start = [0.0] + list(z_start)
+        self.dz = [0.0] + list(dz)
 
     def describe(self):
         return self.protocol.describe()
@@ -127,31 +158,36 @@ class PadDrive:
         """Record the pad's bounds at u = 0 (the geometry's, also on a resume), put the pad
         where the protocol has it at st.step and set its velocity for the coming step."""
         s = walls.index(self.solid)
-        self.base_lo = walls.solids[s].lo.copy()
-        self.base_hi = walls.solids[s].hi.copy()
+        if self.base_lo is None:
+            self.base_lo = walls.solids[s].lo.copy()
+            self.base_hi = walls.solids[s].hi.copy()
         self._set(walls, st, st.step)
 
     def _set(self, walls, st, step):
         s = walls.index(self.solid)
-        u = self.protocol.u(step)
+        u, z = self.protocol.u(step), self.z(step)
         sol = walls.solids[s]
-        sol.lo = self.base_lo + np.array([u, 0.0, 0.0])
-        sol.hi = self.base_hi + np.array([u, 0.0, 0.0])
+        sol.lo = self.base_lo + np.array([u, 0.0, z])
+        sol.hi = self.base_hi + np.array([u, 0.0, z])
         walls.lo[s] = sol.lo
         walls.hi[s] = sol.hi
-        v = (self.protocol.u(step + 1) - u) / self.protocol.dt
-        walls.set_velocity(s, st, [v, 0.0, 0.0])
+        dt = self.protocol.dt
+        walls.set_velocity(s, st, [(self.protocol.u(step + 1) - u) / dt, 0.0, (self.z(step + 1) - z) / dt])
 
     def move(self, walls, st, dt):
         """The step st.step -> st.step + 1 has just drifted the fluid: move the pad with it."""
         s = walls.index(self.solid)
         step = st.step
         shift = self.protocol.u(step + 1) - self.protocol.u(step)
+        sol = walls.solids[s]
+        p = st.pos[sol.start:sol.stop]
         if shift != 0.0:
-            sol = walls.solids[s]
-            p = st.pos[sol.start:sol.stop]
             p[:, 0] += shift
             p[:, 0] %= walls.box[0]
+        if self.free_gap is not None:
+            dz = self.z(step + 1) - self.z(step)
+            if dz != 0.0:
+                p[:, 2] += dz
         self._set(walls, st, step + 1)
 
 
@@ -175,7 +211,8 @@ class BridgeProbe:
         if which == "bottom":
             z0, z1 = g["z_bottom"], g["z_bottom"] + self.layer
         else:
-            z0, z1 = g["z_top"] - self.layer, g["z_top"]
+            zt = g["z_top"] + sim.pad_z()
+            z0, z1 = zt - self.layer, zt
         y0, y1 = g["y_extent"]
         sel = (p[:, 2] >= z0) & (p[:, 2] < z1) & (p[:, 1] >= y0) & (p[:, 1] < y1)
         Lx = sim.box[0]
@@ -215,7 +252,7 @@ class _Summary(Observable):
 
 SUMMARY = (("qs_u", ()), ("qs_gap", ()), ("qs_samples", ()), ("qs_force_top", (3,)), ("qs_force_bottom", (3,)),
            ("qs_force_top_conservative", (3,)), ("qs_force_bottom_conservative", (3,)), ("qs_contact_lines", (4,)),
-           ("qs_wet_length", (2,)))
+           ("qs_wet_length", (2,)), ("qs_pad_z", ()), ("qs_pad_dz", ()))
 
 
 class Stages:
@@ -227,6 +264,7 @@ class Stages:
         self.g = geometry
         self.level = level
         self.break_fraction = break_fraction
+        self.drive = None
         self.reset()
         self.stop_reason = None
 
@@ -237,7 +275,7 @@ class Stages:
     def observables(self):
         nb = self.probe.edges.size - 1
         ts = [_Series("u", (), lambda sim: sim.protocol.u(sim.state.step)),
-              _Series("gap", (), lambda sim: self.g["z_top"] - self.g["z_bottom"]),
+              _Series("gap", (), lambda sim: self.g["z_top"] + sim.pad_z() - self.g["z_bottom"]),
               _Series("stage", (), lambda sim: float(sim.protocol.stage_of(sim.state.step))),
               _Series("contact_density_bottom", (nb,), lambda sim: self.probe.profile(sim, "bottom", 0.0)),
               _Series("contact_density_top", (nb,), lambda sim: self.probe.profile(sim, "top", 0.0))]
@@ -269,7 +307,9 @@ class Stages:
                "qs_force_top": m["force_top"], "qs_force_bottom": m["force_bottom"],
                "qs_force_top_conservative": m["force_top_conservative"],
                "qs_force_bottom_conservative": m["force_bottom_conservative"],
-               "qs_contact_lines": cl, "qs_wet_length": wl}
+               "qs_contact_lines": cl, "qs_wet_length": wl, "qs_pad_z": 0.0, "qs_pad_dz": 0.0}
+        if self.drive is not None and self.drive.free_gap is not None:
+            out["qs_pad_z"], out["qs_pad_dz"] = self.drive.plan(float(m["force_top"][2]))
         short = [p for p, w in zip(("bottom", "top"), wl) if w < self.break_fraction * self.g["L"]]
         if short:
             self.stop_reason = (f"u = {m['u']:.4g}: the {' and '.join(short)} pad's wet length "

@@ -131,18 +131,31 @@ class Simulation:
         scene = self.scene
         self.protocol = shear.Protocol(scene)
         self.bridge = build.bridge_geometry(scene)
-        if scene["shear"]["mode"] != "none":
-            self.walls.drive = shear.PadDrive(self.protocol)
-            self.walls.drive.attach(self.walls, state)
+        sh = scene["shear"]
         probe = shear.BridgeProbe(scene, self.bridge)
         self.stages = shear.Stages(self.protocol, probe, self.bridge, 0.5 * scene["geometry"]["density"],
-                                   scene["shear"]["break_fraction"])
+                                   sh["break_fraction"])
+        if sh["mode"] != "none":
+            free = None
+            if sh["gap"] == "free":
+                g = self.bridge
+                width = scene["box"]["size"][1] if g["pad"] == "strip" else g["L"]
+                c = sh["gap_compliance"] or g["h"] ** 2 / (8 * 7.5 * g["L"] * width)
+                free = (c, sh["load"], g["h"] / 20)
+            self.walls.drive = shear.PadDrive(self.protocol, free_gap=free)
+            self.stages.drive = self.walls.drive
+            self.walls.drive.attach(self.walls, state)
         series, summary = self.stages.observables()
         have = {o.name for o in self.observables}
         from .observables import SolidForce
         forces = [SolidForce(b, c) for b in ("top", "bottom") for c in (False, True)
                   if f"force_{b}" + ("_conservative" if c else "") not in have]
         self.observables = self.observables + series + forces + summary
+
+    def pad_z(self):
+        """The top pad's z offset now (0 unless the gap is free)."""
+        d = self.walls.drive if self.walls is not None else None
+        return 0.0 if d is None else d.z(self.state.step)
 
     def total_steps(self):
         """run.steps, or for a bridge the protocol's length (run.steps may stop it earlier)."""
@@ -256,6 +269,11 @@ class Simulation:
         data = {k: h5["observables"][k]["value"][rows[0]:rows[-1] + 1] if rows.size else [] for k in names}
         for r in range(rows.size):
             self.stages.add({k: data[k][r] for k in names})
+        drive = self.walls.drive
+        if drive is not None and drive.free_gap is not None:
+            o = h5["observables"]
+            drive.restore(o["qs_pad_z"]["value"][:], o["qs_pad_dz"]["value"][:])
+            drive.attach(self.walls, self.state)
 
     def check_health(self, stuck=0):
         """Stop with a RunError, saying what happened and what to change, when the step

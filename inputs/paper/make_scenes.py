@@ -1,0 +1,93 @@
+"""Write the scenes of the seed paper's Table I: python inputs/paper/make_scenes.py
+
+Pairs theta_b-theta_t of Table I at AR = h/L = 1/40, 1/20, 1/10, strip pads (periodic
+along y, W = 4 r_c), topographic confinement, and one square-pad scene.
+
+Resolution: h = 4 r_c.  The liquid-vapour interface of the default liquid is about
+1 r_c wide, so h = 4 r_c is the smallest gap whose meniscus is mostly liquid rather than
+interface (h = 2 r_c is refused); the cost grows as L h W ~ h^2 / AR, so doubling h
+costs 4x.  Lengths: L = h / AR = 160, 80, 40 r_c.  The shear runs in steps of h/16 to
+1.2 u_max (eq. 12; for theta = 0, where eq. 12 diverges, u_max = L/10, the fallback of
+analysis.model).  Pairs with an angle outside the shipped calibration (53-129 deg) are
+written too: `dpdbridge check` says which range they need.
+"""
+
+import math
+from pathlib import Path
+
+from analysis import model
+
+PAIRS = [(0, 0), (65, 10), (65, 35), (50, 50), (65, 50), (65, 80)]
+ARS = {"1-40": 1 / 40, "1-20": 1 / 20, "1-10": 1 / 10}
+H = 4.0
+W = 4.0
+RLIST = 1.3
+
+TEMPLATE = """# Seed paper, Table I row {tb}-{tt}, AR = {ar_name}: {pad} pads L = {L:g}, h = {h:g} r_c
+# (written by inputs/paper/make_scenes.py; see its docstring for the resolution).
+# u_max (eq. 12) = {umax:.3g}; the shear goes to 1.2 u_max = {u_end:g}.
+# About {n:,} particles and {steps:,} steps.
+
+[box]
+size = [{Lx:g}, {Ly:g}, 12.0]
+
+[geometry]
+kind = "bridge"
+density = 6.05
+L = {L:g}
+h = {h:g}
+pad = "{pad}"
+confinement = "topographic"
+wall_thickness = 1.0
+
+[wetting]
+theta_bottom = {tb:.1f}
+theta_top = {tt:.1f}
+calibration = "default"
+
+[shear]
+mode = "steps"
+du = {du:g}
+u_end = {u_end:g}
+move_velocity = 0.1
+equilibration = 500
+sampling = 5000
+
+[run]
+dt = 0.01
+seed = 1
+equilibration = 2000
+
+[output]
+every = 10
+checkpoint = 5000
+observables = ["temperature"]
+"""
+
+
+def scene(tb, tt, ar_name, ar, pad="strip"):
+    L = H / ar
+    umax = float(model.u_max(L, H, math.radians(tb), math.radians(tt)))
+    u_end = round(1.2 * umax, 2)
+    du = H / 16
+    margin = 2 * RLIST + 0.5 * H
+    Lx = math.ceil(L + u_end + 2 * margin + 1)
+    Ly = W if pad == "strip" else math.ceil(L + 2 * margin + 1)
+    width = W if pad == "strip" else L
+    n = int(6.05 * (L * H * width + 2 * L * width * 1.0))
+    stages = math.ceil(u_end / du)
+    steps = 2000 + 5000 + stages * (int(math.ceil(du / 0.1 / 0.01 / 10)) * 10 + 5500)
+    return TEMPLATE.format(tb=tb, tt=tt, ar_name=ar_name.replace("-", "/"), pad=pad, L=L, h=H, umax=umax,
+                           u_end=u_end, n=n, steps=steps, Lx=Lx, Ly=Ly, du=du)
+
+
+def main():
+    here = Path(__file__).parent
+    for tb, tt in PAIRS:
+        for name, ar in ARS.items():
+            (here / f"strip_{tb}-{tt}_AR{name}.toml").write_text(scene(tb, tt, name, ar))
+    (here / "square_65-80_AR1-10.toml").write_text(scene(65, 80, "1-10", 1 / 10, pad="square"))
+
+
+if __name__ == "__main__":
+    main()

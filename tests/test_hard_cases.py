@@ -1,0 +1,129 @@
+"""Hard cases of the field on small systems with fixed seeds: each runs cleanly, or stops
+with a clear message; never a silent NaN (issue 7)."""
+
+import numpy as np
+import pytest
+
+from dpdbridge import scene as scenes, simulation
+from dpdbridge.simulation import RunError, Simulation
+
+from test_walls import BRIDGE, DROPLET, fluid_inside
+
+
+def run_steps(text, n, *overrides):
+    sim = Simulation(scenes.parse(text, overrides=list(overrides)))
+    sim.advance(n)
+    return sim
+
+
+def fluid_temperature(sim):
+    v = sim.state.vel[:sim.n_fluid]
+    v = v - v.mean(axis=0)
+    return float((v * v).sum() / (3 * v.shape[0] - 3))
+
+
+@pytest.mark.parametrize("a_sw", [-80.0, -40.0, -5.0])
+def test_complete_wetting_and_strongly_non_wetting_walls_run_cleanly(a_sw):
+    """A_sw twice the liquid's own attraction (a dense adsorbed layer), the liquid's own,
+    and a nearly inert wall (the droplet beads up, theta > 150 deg)."""
+    sim = run_steps(DROPLET, 400, f"wetting.A_sw={a_sw}")
+    assert fluid_inside(sim) == 0
+    assert abs(fluid_temperature(sim) - 1.0) < 0.1
+    assert np.all(np.isfinite(sim.state.force))
+
+
+def test_a_thin_gap_runs_and_a_too_thin_one_is_refused():
+    sim = run_steps(BRIDGE, 300, "geometry.h=2.5", "shear.mode='none'", "run.steps=400")
+    assert fluid_inside(sim) == 0
+    with pytest.raises(scenes.SceneError, match="below the smallest the model resolves"):
+        scenes.parse(BRIDGE, overrides=["geometry.h=1.9"])
+
+
+@pytest.mark.parametrize("dt", [0.02, 0.03])
+def test_larger_time_steps_stay_stable_with_walls(dt):
+    sim = run_steps(BRIDGE, int(6 / dt), f"run.dt={dt}", "shear.mode='none'", "run.steps=1000")
+    assert fluid_inside(sim) == 0
+    assert abs(fluid_temperature(sim) - 1.0) < 0.06
+
+
+def test_a_time_step_that_breaks_is_detected_with_walls():
+    with pytest.raises(RunError, match=r"step \d+: .*reduce run.dt"):
+        run_steps(BRIDGE, 300, "run.dt=0.08", "shear.mode='none'", "run.steps=1000")
+
+
+@pytest.mark.parametrize("integrator", ["shardlow", "mvv"])
+def test_coincident_particles_give_no_nan(small_sim, integrator):
+    """Two particles on top of each other (a bad initial placement): the pair has no
+    direction and exerts no force; the rest of the run goes on."""
+    sim = small_sim(f"run.integrator={integrator!r}")
+    st = sim.state
+    st.pos[1] = st.pos[0]
+    sim.neighbours.build(st.pos)
+    sim.integrator.initial_forces(st, sim.neighbours)
+    assert np.all(np.isfinite(st.force))
+    sim.advance(20)
+    assert np.all(np.isfinite(sim.state.pos)) and np.all(np.isfinite(sim.state.vel))
+
+
+def test_a_fast_ramp_keeps_the_fluid_out_of_the_pads():
+    sim = run_steps(BRIDGE, 0, "shear.mode='ramp'", "shear.velocity=0.5", "run.equilibration=100")
+    worst = 0
+    for _ in range(60):
+        sim.advance(10)
+        worst = max(worst, fluid_inside(sim))
+    assert worst == 0
+    assert sim.protocol.u(sim.state.step) > 2.0 - 1e-9
+
+
+def test_chemical_confinement_with_overflow_surroundings_runs():
+    """Flat plates, pads at A_sw = -36 inside surroundings at A_sw = -20 (about 130 deg):
+    the liquid stays on the pads and nothing enters the plates."""
+    sim = run_steps(BRIDGE, 300, "geometry.confinement='chemical'", "wetting.A_sw_of=-20.0", "shear.mode='none'",
+                    "run.steps=400")
+    assert fluid_inside(sim) == 0
+    assert len({int(s) for s in sim.state.species[sim.n_fluid:]}) == 4  # bottom, top and both surroundings
+
+
+def test_momentum_is_conserved_to_round_off_without_walls(small_sim):
+    sim = small_sim("run.steps=2000")
+    p0 = sim.state.vel.sum(axis=0)
+    sim.advance(1000)
+    assert np.abs(sim.state.vel.sum(axis=0) - p0).max() < 1e-9
+
+
+def test_no_particle_leaks_through_walls_in_a_long_hot_run():
+    sim = Simulation(scenes.parse(DROPLET, overrides=["fluid.kT=1.5", "run.temperature_tolerance=0.5",
+                                                      "run.steps=3000"]))
+    worst = 0
+    for _ in range(30):
+        sim.advance(50)
+        worst = max(worst, fluid_inside(sim))
+    assert worst == 0
+
+
+def test_free_gap_with_strong_adhesion_moves_the_pad_and_resumes_exactly(tmp_path):
+    """Strongly adhesive pads pull the top pad down (negative normal force): with a free
+    gap the pad follows, by at most h/20 per stage; a run resumed in the middle is the
+    straight run, bit for bit."""
+    from dpdbridge import output
+
+    over = [("wetting", "A_sw_bottom", -60.0), ("wetting", "A_sw_top", -60.0), ("shear", "gap", "free")]
+    scene = scenes.parse(BRIDGE, overrides=over)
+    a, b = tmp_path / "a.h5", tmp_path / "b.h5"
+    simulation.run(scene, a, quiet=True, log=lambda m: None)
+    simulation.run(scenes.parse(BRIDGE, overrides=over + [("run", "steps", 700)]), b, quiet=True,
+                   log=lambda m: None)
+    simulation.run(scene, b, resume=True, quiet=True, log=lambda m: None)
+    with output.open_run(a) as h5:
+        fa = output.read_last_frame(h5)
+        gap = h5["observables"]["gap"]["value"][:]
+        dz = h5["observables"]["qs_pad_dz"]["value"][:]
+        fz = h5["observables"]["qs_force_top"]["value"][:, 2]
+    with output.open_run(b) as h5:
+        fb = output.read_last_frame(h5)
+    assert all(np.array_equal(x, y) for x, y in zip(fa[1:], fb[1:]))
+    assert np.all(np.abs(dz) <= 3.0 / 20 + 1e-12)
+    assert np.all(np.sign(dz[fz != 0]) == np.sign(fz[fz != 0]))   # the pad moves the way the force pushes it
+    assert gap.min() < 3.0 - 1e-6 or gap.max() > 3.0 + 1e-6
+    sim = simulation.Simulation(scene)
+    assert sim.walls.drive.free_gap is not None
