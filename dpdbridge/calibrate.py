@@ -9,7 +9,6 @@ the monotone PCHIP interpolant are written.
 
 import os
 import shlex
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -17,69 +16,21 @@ from pathlib import Path
 import numpy as np
 
 from . import calibration, output, scene as scenes
+from .sweep import logger
 
 DEFAULT_A_SW = (-80.0, -70.0, -60.0, -52.0, -46.0, -40.0, -34.0, -28.0, -24.0, -20.0)
 
 
-def _progress(paths):
-    done = 0
-    for p in paths:
-        try:
-            with output.open_run(p) as h5:
-                done += int(h5["parameters/rng_counter"][0])
-        except Exception:  # not started yet, or being recovered
-            pass
-    return done
-
-
 def run_sweep(scene_path, overrides, a_values, workdir, jobs, steps, log):
     """Run (or resume) one droplet run per A_sw; returns their output paths."""
-    from tqdm import tqdm
+    from .sweep import Job, run_jobs
 
-    workdir.mkdir(parents=True, exist_ok=True)
-    exe = [sys.executable, "-m", "dpdbridge"]
-    todo, paths = [], []
+    todo = []
     for a in a_values:
-        path = workdir / f"A_sw_{a:+.2f}.h5"
-        paths.append(path)
-        cmd = exe + ["run", str(scene_path), "-o", str(path), "--threads", "1", "--quiet", "--steps", str(steps)]
-        for o in overrides:
-            cmd += ["--set", o]
-        cmd += ["--set", f"wetting.A_sw={a!r}"]
-        if path.exists():
-            with output.open_run(path) as h5:
-                if int(h5["parameters/rng_counter"][0]) >= steps:
-                    continue
-            cmd = exe + ["run", "--resume", str(path), "--threads", "1", "--quiet", "--steps", str(steps)]
-        todo.append((a, path, cmd))
-    total = steps * len(paths)
-    bar = tqdm(total=total, initial=_progress(paths), unit="step", desc=f"{len(paths)} droplet runs",
-               file=sys.stderr, dynamic_ncols=True)
-    running = []
-    env = dict(os.environ, NUMBA_NUM_THREADS="1")
-    failed = []
-    try:
-        while todo or running:
-            while todo and len(running) < jobs:
-                a, path, cmd = todo.pop(0)
-                log(f"start A_sw = {a:g}: {' '.join(shlex.quote(c) for c in cmd[2:])}")
-                running.append((a, path, subprocess.Popen(cmd, env=env, stderr=subprocess.PIPE, text=True)))
-            time.sleep(2.0)
-            for item in list(running):
-                a, path, proc = item
-                if proc.poll() is not None:
-                    running.remove(item)
-                    if proc.returncode != 0:
-                        failed.append((a, proc.stderr.read().strip().splitlines()[-1:] or ["?"]))
-            bar.n = _progress(paths)
-            bar.refresh()
-    finally:
-        for _, _, proc in running:
-            proc.terminate()
-        bar.close()
-    if failed:
-        raise RuntimeError("; ".join(f"A_sw = {a:g}: {msg[0]}" for a, msg in failed))
-    return paths
+        args = [str(scene_path)] + [x for o in overrides for x in ("--set", o)] + ["--set", f"wetting.A_sw={a!r}"]
+        todo.append(Job(f"A_sw = {a:g}", workdir / f"A_sw_{a:+.2f}.h5", args, steps))
+    run_jobs(todo, jobs, log, desc="droplet runs")
+    return [j.path for j in todo]
 
 
 def fit_table(results):
@@ -130,7 +81,7 @@ def plot(A, th, err, fluid, path, title):
 def main(args):
     from analysis import droplet
 
-    log = (lambda m: None) if args.quiet else (lambda m: print(m, file=sys.stderr))
+    log = logger(args.quiet)
     scene_path = Path(args.scene)
     overrides = list(args.set or [])
     scene = scenes.parse(scenes.load_text(scene_path), origin=str(scene_path),

@@ -191,9 +191,10 @@ def build_parser():
     b.add_argument("--json", action="store_true")
     b.set_defaults(func=cmd_bench)
 
-    from . import calibrate, export
+    from . import calibrate, export, study
     calibrate.add_parser(sub)
     export.add_parser(sub)
+    study.add_parser(sub)
 
     from analysis import compare_cli, model_cli
     model_cli.add_parser(sub)

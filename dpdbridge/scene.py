@@ -151,6 +151,9 @@ SCHEMA = {
         "skin": Key("float", 0.3, "neighbour-list skin", positive=True),
         "equilibration": Key("int", 0, "steps before observables are sampled (and before the temperature "
                              "is checked)", low=0),
+        "fidelity": Key("str", None, "bridge: a preset of the knobs that trade accuracy for time (see "
+                        "inputs/README.md, 'Fidelity presets'); keys given explicitly override it", optional=True,
+                        choices=("draft", "standard", "publication")),
         "temperature_tolerance": Key("float", 0.2, "with a thermostat, a run stops when the kinetic temperature "
                                      "leaves kT by more than this fraction", positive=True),
     },
@@ -260,7 +263,34 @@ def parse(text, origin="scene", overrides=()):
     return resolve(raw)
 
 
+# run.fidelity: the knob values of each preset (measured error and cost: README, "What
+# accuracy costs"); a key given in the scene wins over its preset value
+PRESETS = {
+    "draft": {"shear": {"sampling": 1000, "equilibration": 200}, "run": {"dt": 0.02}},
+    "standard": {"shear": {"sampling": 5000, "equilibration": 500}, "run": {"dt": 0.01}},
+    "publication": {"shear": {"sampling": 20000, "equilibration": 1000}, "run": {"dt": 0.01}},
+}
+
+
+def _apply_preset(raw):
+    run = raw.get("run")
+    if not isinstance(run, dict) or run.get("fidelity") is None:
+        return raw
+    name = run["fidelity"]
+    if name not in PRESETS:
+        raise SceneError(f"run.fidelity: {name!r} is not one of {', '.join(map(repr, PRESETS))}")
+    raw = copy.deepcopy(raw)
+    for section, values in PRESETS[name].items():
+        sec = raw.setdefault(section, {})
+        if not isinstance(sec, dict):
+            raise SceneError(f"{section}: must be a table [{section}]")
+        for k, v in values.items():
+            sec.setdefault(k, v)
+    return raw
+
+
 def resolve(raw):
+    raw = _apply_preset(raw)
     scene = {}
     for section in raw:
         if section not in SCHEMA:

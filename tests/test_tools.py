@@ -1,0 +1,74 @@
+"""The CLI-layer tools: calibration tables, presets, export-xyz, the study's bookkeeping."""
+
+import numpy as np
+import pytest
+
+from dpdbridge import calibrate, calibration, scene as scenes, simulation, study
+
+from test_walls import DROPLET, BRIDGE
+
+
+def _r(a, theta, err=1.0, film=False, converged=True):
+    return {"A_sw": a, "contact_angle": theta, "contact_angle_err": err, "film": film, "converged": converged}
+
+
+def test_fit_table_keeps_converged_points_and_the_weakest_film():
+    rs = [_r(-50, 0.0, 0.0, film=True), _r(-45, 0.0, 0.0, film=True), _r(-40, 35.0, converged=False),
+          _r(-30, 70.0), _r(-20, 130.0), _r(-35, float("nan"))]
+    A, th, err = calibrate.fit_table(rs)
+    assert A.tolist() == [-45, -30, -20]
+    assert th.tolist() == [0.0, 70.0, 130.0]
+    with pytest.raises(ValueError, match="not monotone"):
+        calibrate.fit_table([_r(-30, 80.0), _r(-20, 70.0)])
+
+
+def test_a_table_round_trips(tmp_path):
+    liquid = {"A": -40.0, "B": 25.0, "r_c": 1.0, "r_d": 0.75, "gamma": 4.5, "kT": 1.0, "density_kernel": "warren"}
+    p = tmp_path / "t.toml"
+    p.write_text(calibration.dumps([-34.0, -28.0, -20.0], [53.5, 93.4, 129.4], [1.6, 1.3, 1.7], liquid,
+                                   (7.5, 0.08, "slab"), "dpdbridge calibrate --out t.toml"))
+    t = calibration.load(str(p))
+    assert t.theta_range == (53.5, 129.4)
+    assert t.surface_tension == 7.5 and t.command.startswith("dpdbridge calibrate")
+    assert t.a_sw(93.4) == pytest.approx(-28.0)
+    assert np.isnan(t.theta_of(-10.0))
+    bad = tmp_path / "bad.toml"
+    bad.write_text(p.read_text().replace("theta = [53.50, 93.40, 129.40]", "theta = [53.50, 33.40, 129.40]"))
+    with pytest.raises(calibration.CalibrationError, match="monotone"):
+        calibration.load(str(bad))
+
+
+def test_a_fidelity_preset_fills_what_the_scene_leaves_out():
+    text = BRIDGE.replace("sampling = 200\n", "")
+    sc = scenes.parse(text, overrides=["run.fidelity='draft'"])
+    assert sc["shear"]["sampling"] == scenes.PRESETS["draft"]["shear"]["sampling"]
+    assert sc["run"]["dt"] == 0.02
+    assert sc["shear"]["equilibration"] == 100      # given in the scene: the scene wins
+    with pytest.raises(scenes.SceneError, match="run.fidelity"):
+        scenes.parse(text, overrides=["run.fidelity='best'"])
+
+
+def test_the_study_lets_a_preset_decide_its_knobs(tmp_path):
+    p = tmp_path / "ref.toml"
+    p.write_text(BRIDGE + "")
+    text = study._scene_for(p, ["run.fidelity='standard'"])
+    sc = scenes.parse(text, overrides=["run.fidelity='standard'"])
+    assert sc["shear"]["sampling"] == 5000 and sc["shear"]["equilibration"] == 500
+    assert sc["run"]["equilibration"] == 200        # run.equilibration is not a preset key: kept
+    assert study._scene_for(p, ["shear.sampling=100"]) == p.read_text()
+
+
+def test_export_xyz_writes_every_frame(tmp_path):
+    from dpdbridge import export
+
+    run = tmp_path / "d.h5"
+    simulation.run(scenes.parse(DROPLET, overrides=["run.steps=100", "output.checkpoint=50"]), run, quiet=True,
+                   log=lambda m: None)
+    out = tmp_path / "d.xyz"
+    assert export.export_xyz(run, out) == 3
+    lines = out.read_text().splitlines()
+    n = int(lines[0])
+    assert 'Lattice="14 0 0 0 4 0 0 0 10"' in lines[1] and "Step=0" in lines[1]
+    species = {ln.split()[0] for ln in lines[2:2 + n]}
+    assert species == {"liquid", "wall"}
+    assert len(lines) == 3 * (n + 2)
