@@ -98,7 +98,13 @@ def _fit_hinges(u, w, cand):
     return (r * r).sum(1), c, s
 
 
-def wet_length_breakpoint(u, w, min_drop=0.0, min_after=2, n_sub=64):
+# a depinned contact line slides: the wet length falls by about as much as the pad
+# moves (slope 1 for one sliding line); a slower shrink is the interface creeping at a
+# pinned line, not depinning
+MIN_SLIDE_SLOPE = 0.3
+
+
+def wet_length_breakpoint(u, w, min_drop=0.0, min_after=2, n_sub=64, min_slope=MIN_SLIDE_SLOPE):
     r"""Where a wet-length series ``w(u)`` starts to fall (paper's Fig. 4 criterion).
 
     Fits the constant-then-linear-decrease function ``c`` (``u <= u_b``),
@@ -109,7 +115,9 @@ def wet_length_breakpoint(u, w, min_drop=0.0, min_after=2, n_sub=64):
     * the fitted fall at the largest u, ``s (u_last - u_b)``, is at least the threshold
       ``max(min_drop, 3 sigma)`` (``sigma``: residual standard deviation of the fit), and
     * at least ``min_after`` samples beyond ``u_b`` lie below ``c`` by more than half the
-      threshold (one stray sample is not a fall);
+      threshold (one stray sample is not a fall), and
+    * the fitted slope ``s`` is at least ``min_slope`` (in units of w per unit of u: a
+      sliding line, not a creeping one);
 
     otherwise ``u_b`` is nan.  ``u`` [n], ``w`` [n] (any units; ``min_drop`` in the unit
     of ``w``).  Samples are sorted by ``u``; non-finite ones are dropped.
@@ -147,7 +155,7 @@ def wet_length_breakpoint(u, w, min_drop=0.0, min_after=2, n_sub=64):
     thr = max(float(min_drop), FALL_SIGMAS * sigma)
     drop = sj * (u[-1] - ub)
     below = int(np.sum((u > ub) & (w < cj - 0.5 * thr)))
-    found = drop > 0 and drop >= thr and below >= min_after
+    found = drop > 0 and drop >= thr and below >= min_after and sj >= min_slope
     return Breakpoint(ub if found else nan, cj, sj, float(drop), sigma, thr, bool(found))
 
 

@@ -41,8 +41,16 @@ def contact_lines(profile, edges, level, lo, hi):
     mass = [profile[s:e + 1].sum() for s, e in zip(starts, ends)]
     k = int(np.argmax(mass))
     s, e = int(starts[k]), int(ends[k])
-    rear = _crossing(xc, profile, s, s - 1, level) if s > 0 else edges[0]
-    front = _crossing(xc, profile, e, e + 1, level) if e + 1 < xc.size else edges[-1]
+    # an end where the density falls below the level is interpolated; an end where the
+    # run was cut by the pad's edge (the liquid goes on beyond it) is the edge itself
+    if s > 0 and profile[s - 1] < level:
+        rear = _crossing(xc, profile, s, s - 1, level)
+    else:
+        rear = lo
+    if e + 1 < xc.size and profile[e + 1] < level:
+        front = _crossing(xc, profile, e, e + 1, level)
+    else:
+        front = hi
     return float(max(rear, lo)), float(min(front, hi))
 
 

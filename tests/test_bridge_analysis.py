@@ -94,7 +94,7 @@ def write_bridge_run(path, L=20.0, h=5.0, W=10.0, tb=65.0, tt=50.0, us=None, n=1
                 "confinement": "topographic", "theta_bottom": tb, "theta_top": tt,
                 "theta_of": None, "surface_tension": gamma, "surface_tension_err": gamma_err,
                 "liquid_density": rho, "contact_level": rho / 2, "x_edges": edges.tolist()})
-        par.attrs["species_names"] = ["fluid", "wall"]
+        par.attrs["species_names"] = json.dumps(["fluid", "wall"])  # as dpdbridge writes it
         for name, vals in obs.items():
             if name in skip:
                 continue
@@ -323,3 +323,15 @@ def test_not_a_bridge_run_is_a_clear_error(tmp_path):
         f.create_group("data")
     with pytest.raises(ValueError, match="not a dpdbridge output"):
         bridge.analyze(plain)
+
+
+def test_a_creeping_contact_line_is_not_a_depinning():
+    """The interface at a pinned line lags a little more as u grows (slope ~0.1): no fall."""
+    from analysis.bridge import wet_length_breakpoint
+
+    u = np.arange(0.0, 4.01, 0.5)
+    creep = 32.0 - 0.13 * u
+    assert not wet_length_breakpoint(u, creep, min_drop=0.25).found
+    slide = np.where(u < 2.0, 32.0, 32.0 - (u - 2.0))
+    bp = wet_length_breakpoint(u, slide, min_drop=0.25)
+    assert bp.found and bp.u_b == pytest.approx(2.0, abs=0.05)

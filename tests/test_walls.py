@@ -277,3 +277,55 @@ def test_the_shipped_calibration_is_monotone_and_matches_the_default_liquid():
         assert t.a_sw(th) == pytest.approx(a)
         assert t.theta_of(a) == pytest.approx(th)
     assert np.all(np.diff([t.a_sw(x) for x in np.linspace(lo, hi, 50)]) > 0)
+
+
+DROP_SMALL = """
+[box]
+size = [34.0, 4.0, 12.0]
+[geometry]
+kind = "droplet"
+radius = 4.0
+[wetting]
+A_sw = -28.0
+[run]
+steps = 4000
+equilibration = 2000
+[output]
+every = 10
+checkpoint = 1000
+field_every = 50
+observables = ["temperature", "density_xz"]
+"""
+
+
+def test_wettability_spreads_beads_and_orders_the_contact_angle(tmp_path):
+    """A wall twice as attractive as the liquid itself keeps a droplet spread (started at
+    20 deg it stays below 30 deg), a weak one beads a droplet started at 90 deg above
+    110 deg, and in between the angle rises monotonically as A_sw weakens."""
+    from analysis import droplet
+
+    angles = []
+    for a_sw, start in ((-80.0, 20.0), (-28.0, 90.0), (-16.0, 90.0)):
+        path = tmp_path / f"d{a_sw}.h5"
+        scene = scenes.parse(DROP_SMALL, overrides=[f"wetting.A_sw={a_sw}", f"geometry.initial_angle={start}"])
+        simulation.run(scene, path, quiet=True, log=lambda m: None)
+        r = droplet.analyze(path, discard=2000)
+        angles.append(r["contact_angle"])
+    assert angles[0] < 30.0
+    assert angles[2] > 110.0
+    assert angles[0] < angles[1] < angles[2]
+
+
+def test_contact_lines_are_interpolated_or_at_the_pad_edge():
+    from dpdbridge.contact import contact_lines
+
+    edges = np.arange(-10.0, 10.01, 1.0)
+    xc = 0.5 * (edges[1:] + edges[:-1])
+    # liquid from -4 to 6 (the level 3 crossed half way between bin centres)
+    prof = np.where((xc > -4) & (xc < 6), 6.0, 0.0)
+    assert contact_lines(prof, edges, 3.0, -8.0, 8.0) == pytest.approx((-4.0, 6.0))
+    # liquid beyond the pad on both sides: the lines sit at the pad's edges
+    prof = np.full(xc.size, 6.0)
+    prof[[4, 5]] = 5.5   # a density that varies but never crosses the level
+    assert contact_lines(prof, edges, 3.0, -3.0, 5.0) == (-3.0, 5.0)
+    assert contact_lines(np.zeros(xc.size), edges, 3.0, -3.0, 5.0) != contact_lines(prof, edges, 3.0, -3.0, 5.0)
