@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from . import calibration, output, scene as scenes
-from .sweep import logger
+from .sweep import cost, logger, steps_done
 
 DEFAULT_A_SW = (-80.0, -70.0, -60.0, -52.0, -46.0, -40.0, -34.0, -28.0, -24.0, -20.0)
 
@@ -33,28 +33,48 @@ def run_sweep(scene_path, overrides, a_values, workdir, jobs, steps, log):
     return [j.path for j in todo]
 
 
+def _pool_adjacent_violators(A, th, err):
+    """Weighted isotonic regression of theta on A_sw (Ayer et al., Ann. Math. Stat. 26,
+    641, 1955): neighbours whose angles decrease are pooled into their weighted mean
+    (weights 1/err^2), at their weighted mean A_sw, until the angles rise strictly.
+    Returns the pooled points and, for each, how many runs it holds."""
+    w = 1.0 / np.maximum(err, 1e-3) ** 2
+    blocks = [[a, t, wt, 1] for a, t, wt in zip(A, th, w)]
+    k = 0
+    while k < len(blocks) - 1:
+        if blocks[k + 1][1] <= blocks[k][1]:
+            a0, t0, w0, n0 = blocks[k]
+            a1, t1, w1, n1 = blocks.pop(k + 1)
+            wt = w0 + w1
+            blocks[k] = [(a0 * w0 + a1 * w1) / wt, (t0 * w0 + t1 * w1) / wt, wt, n0 + n1]
+            k = max(k - 1, 0)
+        else:
+            k += 1
+    b = np.array(blocks)
+    return b[:, 0], b[:, 1], 1.0 / np.sqrt(b[:, 2]), b[:, 3].astype(int)
+
+
 def fit_table(results):
     """Points for the table from droplet results sorted by A_sw: film runs (theta = 0) are
     kept only for the least attractive one (a film at A_sw says theta = 0 there and below);
     runs without a fitted angle, or whose angle still drifts (not converged), are dropped.
-    Raises ValueError if what is left is not monotone."""
+    Neighbours whose angles fall as A_sw weakens (equal within their scatter, or
+    hysteresis) are pooled by weighted isotonic regression, so the table is monotone.
+    Returns (A_sw, theta, theta_err, runs per point)."""
     rs = sorted(results, key=lambda r: r["A_sw"])
     films = [r for r in rs if r["film"]]
     keep = [films[-1]] if films else []
     keep += [r for r in rs if not r["film"] and np.isfinite(r["contact_angle"]) and r.get("converged") is not False]
     keep.sort(key=lambda r: r["A_sw"])
+    if len(keep) < 2:
+        raise ValueError(f"only {len(keep)} converged droplet run(s): a table needs 2; run longer (--steps)")
     A = np.array([r["A_sw"] for r in keep])
     th = np.array([r["contact_angle"] for r in keep])
-    err = np.array([r["contact_angle_err"] if np.isfinite(r["contact_angle_err"]) else 0.0 for r in keep])
-    bad = np.flatnonzero(np.diff(th) <= 0)
-    if bad.size:
-        k = bad[0]
-        raise ValueError(f"theta is not monotone in A_sw: {th[k]:.1f} deg at A_sw = {A[k]:g} and {th[k + 1]:.1f} "
-                         f"deg at A_sw = {A[k + 1]:g}; run longer (--steps) or drop a point")
-    return A, th, err
+    err = np.array([r["contact_angle_err"] if np.isfinite(r["contact_angle_err"]) else 1.0 for r in keep])
+    return _pool_adjacent_violators(A, th, err)
 
 
-def plot(A, th, err, fluid, path, title):
+def plot(A, th, err, fluid, path, title, unconverged=()):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -64,6 +84,9 @@ def plot(A, th, err, fluid, path, title):
     a = np.linspace(A.min(), A.max(), 300)
     ax.plot(a, PchipInterpolator(A, th)(a), color="k", lw=1.5, label="PCHIP interpolant (the table)")
     ax.errorbar(A, th, yerr=err, fmt="o", color="tab:blue", capsize=3, label="droplet runs (1 s.e.)")
+    if len(unconverged):
+        ua, ut = np.array(unconverged).T
+        ax.plot(ua, ut, "v", mfc="none", color="tab:red", label="not converged (last block; still spreading)")
     A_ll = fluid["A"] if not isinstance(fluid["A"], dict) else None
     if A_ll:
         c = np.clip(2 * a / A_ll - 1, -1, 1)
@@ -116,7 +139,10 @@ def main(args):
         log(f"A_sw = {r['A_sw']:7.2f}: " + ("film (complete wetting)" if r["film"] else
                                           f"theta = {r['contact_angle']:6.2f} +- {r['contact_angle_err']:.2f} deg")
             + ("  (not converged: dropped)" if r.get("converged") is False else ""))
-    A, th, err = fit_table(results)
+    A, th, err, pooled = fit_table(results)
+    if (pooled > 1).any():
+        log(f"pooled {int(pooled.sum() - pooled.size)} run(s) into their neighbours to keep theta monotone: "
+            + ", ".join(f"A_sw = {a:.2f}: {t:.2f} deg from {n} runs" for a, t, n in zip(A, th, pooled) if n > 1))
     fl = scene["fluid"]
     liquid = {k: fl[k] for k in calibration.LIQUID_KEYS}
     liquid["density"] = scene["geometry"]["density"]
@@ -124,8 +150,12 @@ def main(args):
         if args.surface_tension else (float("nan"), float("nan"), "not given")
     command = "dpdbridge calibrate " + " ".join(shlex.quote(a) for a in sys.argv[2:]) if len(sys.argv) > 2 else \
         "dpdbridge calibrate"
-    cpu = 0.0
-    extra = {"runs_wall_seconds": round(wall, 1), "steps_per_run": steps, "runs": len(paths)}
+    every_run = list(paths) + [Path(p) for p in args.include or []]
+    spent = [cost(p) for p in every_run]
+    extra = {"runs": len(every_run), "steps_per_run": sorted({steps_done(p) for p in every_run}),
+             "runs_per_point": [int(n) for n in pooled]}
+    if all(c["cpu_s"] > 0 for c in spent):  # known for runs made by a sweep (sweep.py records it)
+        extra["cpu_seconds_all_runs"] = round(sum(c["cpu_s"] for c in spent), 1)
     drop = [r for r in results if r.get("converged") is False]
     if drop:
         # kept for the record: a spreading droplet's angle is an upper bound of the equilibrium one
@@ -133,9 +163,11 @@ def main(args):
         extra["unconverged_theta_last_block"] = [r["block_angles"][-1] for r in drop]
     out.write_text(calibration.dumps(A, th, err, liquid, st, command.replace('"', "'"), extra))
     png = out.with_suffix(".png")
-    plot(A, th, err, fl, png, f"{out.name}: {len(paths)} droplet runs of {steps} steps")
-    log(f"wrote {out} and {png} ({len(A)} points, theta {th.min():.1f}..{th.max():.1f} deg; sweep took "
-        f"{wall:.0f} s wall{'' if not cpu else f', {cpu:.0f} CPU-s'})")
+    plot(A, th, err, fl, png, f"{out.name}: {len(every_run)} droplet runs of "
+         f"{' or '.join(str(x) for x in extra['steps_per_run'])} steps",
+         [(r["A_sw"], r["block_angles"][-1]) for r in drop])
+    log(f"wrote {out} and {png} ({len(A)} points, theta {th.min():.1f}..{th.max():.1f} deg; this invocation "
+        f"took {wall:.0f} s wall)")
     return 0
 
 

@@ -115,7 +115,7 @@ def load(name):
 def dumps(A_sw, theta, theta_err, liquid, surface_tension, command, extra=None):
     """TOML text of a table."""
     def fmt(xs, p):
-        return "[" + ", ".join(f"{x:.{p}f}" for x in xs) + "]"
+        return "[" + ", ".join(str(x) if isinstance(x, (int, np.integer)) else f"{x:.{p}f}" for x in xs) + "]"
 
     lines = [f"# contact-angle calibration of a dpdbridge liquid; made by the command below",
              f'command = "{command}"', ""]

@@ -15,11 +15,23 @@ def _r(a, theta, err=1.0, film=False, converged=True):
 def test_fit_table_keeps_converged_points_and_the_weakest_film():
     rs = [_r(-50, 0.0, 0.0, film=True), _r(-45, 0.0, 0.0, film=True), _r(-40, 35.0, converged=False),
           _r(-30, 70.0), _r(-20, 130.0), _r(-35, float("nan"))]
-    A, th, err = calibrate.fit_table(rs)
+    A, th, err, n = calibrate.fit_table(rs)
     assert A.tolist() == [-45, -30, -20]
     assert th.tolist() == [0.0, 70.0, 130.0]
-    with pytest.raises(ValueError, match="not monotone"):
-        calibrate.fit_table([_r(-30, 80.0), _r(-20, 70.0)])
+    assert n.tolist() == [1, 1, 1]
+
+
+def test_fit_table_pools_angles_that_fall_into_their_weighted_mean():
+    rs = [_r(-36, 45.0, 1.0), _r(-35, 55.0, 1.0), _r(-34, 53.0, 1.0), _r(-33, 68.0, 1.0)]
+    A, th, err, n = calibrate.fit_table(rs)
+    assert n.tolist() == [1, 2, 1]
+    assert A[1] == pytest.approx(-34.5) and th[1] == pytest.approx(54.0) and err[1] == pytest.approx(2 ** -0.5)
+    assert np.all(np.diff(th) > 0)
+    # a violation that reaches back pools three points
+    A, th, err, n = calibrate.fit_table([_r(-30, 60.0), _r(-29, 62.0), _r(-28, 50.0, 0.5)])
+    assert n.tolist() == [3] and th[0] == pytest.approx((60 + 62 + 4 * 50) / 6)
+    with pytest.raises(ValueError, match="a table needs 2"):
+        calibrate.fit_table([_r(-30, 60.0)])
 
 
 def test_a_table_round_trips(tmp_path):
