@@ -7,6 +7,8 @@ snapshots of the bridge.
 
 from __future__ import annotations
 
+import json
+
 import math
 from pathlib import Path
 
@@ -146,7 +148,9 @@ def _frames_at(path, targets):
             j = np.where(np.abs(s_u[j - 1] - fsteps) <= np.abs(s_u[j] - fsteps), j - 1, j)
         u_frame = u[j]
         spec_ds = h5.get("particles/all/species/value")
-        names = [str(n) for n in h5["parameters"].attrs.get("species_names", [])]
+        raw = h5["parameters"].attrs.get("species_names", "[]")
+        # dpdbridge stores the names as a JSON list
+        names = json.loads(raw) if isinstance(raw, str) else [str(n) for n in raw]
         out = []
         for t in targets:
             d = np.abs(u_frame - t)

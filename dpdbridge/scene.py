@@ -268,7 +268,7 @@ def parse(text, origin="scene", overrides=()):
 PRESETS = {
     "draft": {"shear": {"sampling": 1000, "equilibration": 200}, "run": {"dt": 0.02}},
     "standard": {"shear": {"sampling": 5000, "equilibration": 500}, "run": {"dt": 0.01}},
-    "publication": {"shear": {"sampling": 20000, "equilibration": 1000}, "run": {"dt": 0.01}},
+    "publication": {"shear": {"sampling": 15000, "equilibration": 1000}, "run": {"dt": 0.01}},
 }
 
 

@@ -25,7 +25,9 @@ from .sweep import Job, cost, logger, run_jobs
 
 # name: (knob, value shown, overrides)
 VARIANTS = {
-    "reference": ("reference", "sampling 15000", ["shear.sampling=15000", "shear.equilibration=1000"]),
+    # the converged reference: the knobs of the publication preset
+    "reference": ("reference (= publication)", "sampling 15000", ["shear.sampling=15000",
+                                                                  "shear.equilibration=1000"]),
     "sampling_1000": ("sampling per u", 1000, ["shear.sampling=1000"]),
     "sampling_2500": ("sampling per u", 2500, ["shear.sampling=2500"]),
     "standard": ("preset", "standard", ["run.fidelity='standard'"]),

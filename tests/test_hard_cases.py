@@ -75,13 +75,19 @@ def test_a_fast_ramp_keeps_the_fluid_out_of_the_pads():
     assert sim.protocol.u(sim.state.step) > 2.0 - 1e-9
 
 
-def test_chemical_confinement_with_overflow_surroundings_runs():
-    """Flat plates, pads at A_sw = -36 inside surroundings at A_sw = -20 (about 130 deg):
-    the liquid stays on the pads and nothing enters the plates."""
-    sim = run_steps(BRIDGE, 300, "geometry.confinement='chemical'", "wetting.A_sw_of=-20.0", "shear.mode='none'",
-                    "run.steps=400")
-    assert fluid_inside(sim) == 0
+def test_chemical_confinement_sheared_towards_overflow_runs_cleanly():
+    """Flat plates, the pads inside surroundings at theta_of = 120 deg (from the shipped
+    table), sheared fast to u = 2: the liquid may overflow onto the surroundings, nothing
+    enters the plates, and the contact lines are tracked beyond the pads."""
+    sim = run_steps(BRIDGE, 0, "geometry.confinement='chemical'", "wetting.theta_of=120.0",
+                    "shear.move_velocity=1.0")
     assert len({int(s) for s in sim.state.species[sim.n_fluid:]}) == 4  # bottom, top and both surroundings
+    worst = 0
+    while sim.state.step < sim.total_steps():
+        sim.advance(50)
+        worst = max(worst, fluid_inside(sim))
+    assert worst == 0
+    assert sim.stages.stop_reason is None
 
 
 def test_momentum_is_conserved_to_round_off_without_walls(small_sim):
