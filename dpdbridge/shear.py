@@ -299,7 +299,26 @@ class Stages:
         tr, tf = contact_lines(top, edges, self.level, lo_t, hi_t)
         return np.array([br, bf, tr, tf]), np.array([wet_length(br, bf), wet_length(tr, tf)])
 
-    def summary(self):
+    def connected(self, sim):
+        """Whether liquid joins the two pads now: the y-averaged fluid density on a 1 r_c
+        grid across the gap, cells at or above the contact level, has a connected cluster
+        (8-neighbour) that touches both the bottom and the top row."""
+        from scipy import ndimage
+
+        g = self.g
+        p = sim.state.pos[:sim.n_fluid]
+        z0, z1 = g["z_bottom"], g["z_top"] + sim.pad_z()
+        nz = max(2, int(round(z1 - z0)))
+        nx = max(1, int(round(sim.box[0])))
+        y0, y1 = g["y_extent"]
+        sel = (p[:, 2] >= z0) & (p[:, 2] < z1) & (p[:, 1] >= y0) & (p[:, 1] < y1)
+        counts, _, _ = np.histogram2d(p[sel, 0], p[sel, 2], bins=[nx, nz], range=[[0, sim.box[0]], [z0, z1]])
+        rho = counts / ((sim.box[0] / nx) * ((z1 - z0) / nz) * (y1 - y0))
+        labels, _ = ndimage.label(rho >= self.level, structure=np.ones((3, 3)))
+        both = set(labels[:, 0][labels[:, 0] > 0]) & set(labels[:, -1][labels[:, -1] > 0])
+        return bool(both)
+
+    def summary(self, sim=None):
         n = max(self.n, 1)
         m = {k: v / n for k, v in self.sums.items()}
         cl, wl = self.lines(float(m["u"]), m["contact_density_bottom"], m["contact_density_top"])
@@ -315,5 +334,8 @@ class Stages:
             self.stop_reason = (f"u = {m['u']:.4g}: the {' and '.join(short)} pad's wet length "
                                 f"({', '.join(f'{w:.3g}' for w in wl)}) fell below {self.break_fraction:g} L: the bridge "
                                 f"broke or left the pad; the protocol stops here (all stages so far are kept)")
+        elif sim is not None and not self.connected(sim):
+            self.stop_reason = (f"u = {m['u']:.4g}: no liquid connects the pads any more (the bridge broke into "
+                                f"a droplet on each pad); the protocol stops here (all stages so far are kept)")
         self.reset()
         return out

@@ -27,6 +27,7 @@ REORDER_EVERY = 500
 # local density above this multiple of the initial one is taken as a collapse (a liquid
 # at rho = 6.05 reaches about 5 at most).
 HEALTH_GRACE_STEPS = 100
+TEMPERATURE_WINDOW = 50
 MAX_DENSITY_FACTOR = 2.5
 
 
@@ -252,7 +253,7 @@ class Simulation:
         named = {o.name: v for o, v in zip(self.observables, values)}
         self.stages.add(named)
         if self.protocol.is_stage_end(step):
-            summ = self.stages.summary()
+            summ = self.stages.summary(self)
             values = [summ[o.name] if o.name in summ else v for o, v in zip(self.observables, values)]
         return values
 
@@ -299,8 +300,13 @@ class Simulation:
         f = self.fluid
         if f.thermostat and st.step > max(run["equilibration"], HEALTH_GRACE_STEPS):
             T = v2sum / (3 * nf - 3)
-            if abs(T / f.kT - 1.0) > run["temperature_tolerance"]:
-                raise RunError(f"{where}: kinetic temperature {T:.4g} is more than {100 * run['temperature_tolerance']:g} % "
+            # a running mean over about TEMPERATURE_WINDOW steps: the instantaneous value of
+            # a small or driven system fluctuates by several percent, a blow-up persists
+            ema = getattr(self, "_T_mean", None)
+            self._T_mean = T if ema is None else ema + (T - ema) / TEMPERATURE_WINDOW
+            if abs(self._T_mean / f.kT - 1.0) > run["temperature_tolerance"]:
+                raise RunError(f"{where}: kinetic temperature {self._T_mean:.4g} (mean of the last ~"
+                               f"{TEMPERATURE_WINDOW} steps) is more than {100 * run['temperature_tolerance']:g} % "
                                f"from kT = {f.kT:g} (run.temperature_tolerance): reduce run.dt (now {dt:g})")
         if st.rho is not None:
             bound = MAX_DENSITY_FACTOR * self.scene["geometry"]["density"]

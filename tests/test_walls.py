@@ -215,20 +215,19 @@ def test_contact_lines_start_at_the_pad_edges_and_force_restores(tmp_path):
 
 
 def test_a_bridge_pulled_past_its_pad_breaks_cleanly(tmp_path):
-    text = BRIDGE.replace("L = 12.0", "L = 6.0").replace("u_end = 2.0", "u_end = 18.0").replace(
-        "du = 1.0", "du = 6.0").replace("size = [24.0, 4.0, 11.0]", "size = [33.0, 4.0, 11.0]").replace(
-        "move_velocity = 0.5", "move_velocity = 1.0")
+    text = BRIDGE.replace("L = 12.0", "L = 6.0").replace("u_end = 2.0", "u_end = 24.0").replace(
+        "du = 1.0", "du = 6.0").replace("size = [24.0, 4.0, 11.0]", "size = [39.0, 4.0, 11.0]")
     messages = []
     path = tmp_path / "b.h5"
     sim = simulation.run(scenes.parse(text), path, quiet=True, log=messages.append)
     assert sim.stages.stop_reason is not None
-    assert any("protocol stopped" in m and "broke or left the pad" in m for m in messages)
+    assert any("protocol stopped" in m and "the bridge broke" in m for m in messages)
     from dpdbridge import output
     with output.open_run(path) as h5:
         wl = h5["observables"]["qs_wet_length"]["value"][:]
         assert wl.shape[0] >= 2
         assert wl[0].min() > 4.0          # the first stages are kept
-        assert wl[-1].min() < 0.2 * 6.0   # the last one is where it broke
+        assert wl.shape[0] < 5            # it stopped before the last stage (u = 24 = 4 L)
 
 
 @pytest.mark.parametrize("override, words", [
