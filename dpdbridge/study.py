@@ -180,11 +180,18 @@ def main(args):
     names = args.only or list(VARIANTS)
     if "reference" not in names:
         names = ["reference"] + names
+    # every run gets the wettability of the reference scene as A_sw, resolved here once: a
+    # calibration table changed while the study runs must not give its runs different walls
+    ref = scenes.parse(scenes.load_text(args.scene), origin=str(args.scene))
+    walls = [f"wetting.A_sw_{k}={a!r}" for k, a in (("bottom", ref["fluid"]["solid_A"]["bottom"]),
+                                                     ("top", ref["fluid"]["solid_A"]["top"]))]
+    if "bottom_of" in ref["fluid"]["solid_A"]:
+        walls.append(f"wetting.A_sw_of={ref['fluid']['solid_A']['bottom_of']!r}")
     jobs = []
     for name in names:
         if name not in VARIANTS:
             raise scenes.SceneError(f"--only {name}: not a study run; known: {', '.join(VARIANTS)}")
-        overrides = VARIANTS[name][2]
+        overrides = VARIANTS[name][2] + walls
         text = _scene_for(args.scene, overrides)
         variant = out / f"{name}.toml"
         variant.write_text(text)

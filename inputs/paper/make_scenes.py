@@ -8,7 +8,7 @@ Resolution: h = 4 r_c.  The liquid-vapour interface of the default liquid is abo
 interface (h = 2 r_c is refused); the cost grows as L h W ~ h^2 / AR, so doubling h
 costs 4x.  Lengths: L = h / AR = 160, 80, 40 r_c.  The shear runs in steps of h/16 to
 1.2 u_max (eq. 12; for theta = 0, where eq. 12 diverges, u_max = L/10, the fallback of
-analysis.model).  Pairs with an angle outside the shipped calibration (53-129 deg) are
+analysis.model).  Pairs with an angle outside the shipped calibration (45-129 deg) are
 written too: `dpdbridge check` says which range they need.
 """
 
