@@ -151,22 +151,39 @@ def table(rows):
 
 
 def pareto(rows, path):
+    """Two panels against CPU seconds: the statistical error of F/(gamma W) per u (what
+    sampling buys), and the R3 plateau's difference from the reference (what the other
+    knobs cost in bias, with its error bar)."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(7.0, 4.6), constrained_layout=True)
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11.0, 4.4), constrained_layout=True)
     for r in rows:
-        if r["name"] == "reference":
-            continue
-        err = abs(r["plateau_error_vs_reference"])
-        ax.errorbar(r["cpu_s"], err, yerr=r["plateau_error_vs_reference_err"], fmt="o", capsize=3)
-        ax.annotate(r["name"], (r["cpu_s"], err), textcoords="offset points", xytext=(5, 4), fontsize=8)
-    ax.set_xscale("log")
-    ax.set_xlabel("CPU seconds of the run (2-core machine, one thread per run)")
-    ax.set_ylabel("|R3 plateau - reference| in F/(gamma W)")
-    ax.set_title("What accuracy costs: error against the converged reference", fontsize=10)
-    ax.grid(alpha=0.3)
+        se = r["estimators"].get("antisymmetric")
+        a1.plot(r["cpu_s"], se, "o")
+        a1.annotate(r["name"], (r["cpu_s"], se), textcoords="offset points", xytext=(4, 3), fontsize=7)
+        if r["name"] != "reference":
+            d = r["plateau_error_vs_reference"]
+            a2.errorbar(r["cpu_s"], d, yerr=r["plateau_error_vs_reference_err"], fmt="o", capsize=3)
+            a2.annotate(r["name"], (r["cpu_s"], d), textcoords="offset points", xytext=(4, 3), fontsize=7)
+    c = np.array([r["cpu_s"] for r in rows])
+    ref = next(r for r in rows if r["name"] == "reference")
+    x = np.geomspace(c.min() * 0.8, c.max() * 1.2, 50)
+    a1.plot(x, ref["estimators"]["antisymmetric"] * np.sqrt(ref["cpu_s"] / x), ls="--", color="0.5", lw=1,
+            label="error ~ CPU$^{-1/2}$ through the reference")
+    a1.set_xscale("log")
+    a1.set_yscale("log")
+    a1.set_xlabel("CPU seconds of the run")
+    a1.set_ylabel("standard error of F/(gamma W) per u")
+    a1.legend(fontsize=8)
+    a1.grid(alpha=0.3, which="both")
+    a2.axhline(0, color="0.5", lw=1)
+    a2.set_xscale("log")
+    a2.set_xlabel("CPU seconds of the run")
+    a2.set_ylabel("R3 plateau minus reference, F/(gamma W)")
+    a2.grid(alpha=0.3)
+    fig.suptitle("What accuracy costs (2-core machine, one thread per run)", fontsize=10)
     fig.savefig(path, dpi=130)
     plt.close(fig)
 
