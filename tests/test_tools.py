@@ -84,3 +84,30 @@ def test_export_xyz_writes_every_frame(tmp_path):
     species = {ln.split()[0] for ln in lines[2:2 + n]}
     assert species == {"liquid", "wall"}
     assert len(lines) == 3 * (n + 2)
+
+
+def _fake_result(level, err):
+    n = 4
+    return {"u": [0.0, 1.0, 2.0, 3.0], "F_over_gammaL": [0.0, -0.5, level, level],
+            "F_over_gammaL_err": [err] * n, "regime_model": ["R1", "R2", "R3", "R3"],
+            "F_over_gammaL_at_umax": level, "F_over_gammaL_at_umax_err": err, "F_model_at_umax": -1.0,
+            "rel_err_at_umax": -level - 1.0, "rel_err_at_umax_err": err, "u1_measured": None,
+            "u2_measured": 2.0, "u1_model": 1.0, "u2_model": 2.0, "surface_tension": 7.5, "length_normal": 4.0,
+            "F_err": [30 * err] * n, "F_conservative_err": [20 * err] * n, "F_top_err": [40 * err] * n,
+            "F_top_conservative_err": [28 * err] * n}
+
+
+def test_the_study_measures_errors_against_its_reference_and_plots(tmp_path):
+    results = {"reference": _fake_result(-1.2, 0.1), "sampling_1000": _fake_result(-1.5, 0.4)}
+    costs = {"reference": {"cpu_s": 900.0, "wall_s": 950.0}, "sampling_1000": {"cpu_s": 100.0, "wall_s": 120.0}}
+    rows = study.measure(results, costs)
+    ref, cheap = rows
+    assert ref["plateau"] == pytest.approx(-1.2) and ref["plateau_error_vs_reference"] == 0.0
+    assert cheap["plateau_error_vs_reference"] == pytest.approx(-0.3)
+    assert cheap["plateau_error_vs_reference_err"] == pytest.approx(np.hypot(0.4 / np.sqrt(2), 0.1 / np.sqrt(2)))
+    assert cheap["cpu_s_per_u"] == pytest.approx(25.0)
+    assert cheap["estimators"]["antisymmetric"] == pytest.approx(30 * 0.4 / 30.0)
+    text = study.table(rows)
+    assert "| sampling_1000 |" in text and "-0.300 +- " in text
+    study.pareto(rows, tmp_path / "p.png")
+    assert (tmp_path / "p.png").stat().st_size > 10000
