@@ -87,6 +87,12 @@ class PressureTensorConservative(PressureTensor):
     columns = slice(0, 6)
 
 
+def _centre_periodic(x, L):
+    """Circular mean of x in a periodic interval of length L."""
+    phase = 2 * np.pi * x / L
+    return np.arctan2(np.sin(phase).mean(), np.cos(phase).mean()) * L / (2 * np.pi)
+
+
 class DensityProfileZ(Observable):
     """Number density in bins along z, the liquid's centre of mass (circular mean, so that
     it is defined in a periodic box) moved to the box centre, so that a drifting film
@@ -105,18 +111,11 @@ class DensityProfileZ(Observable):
 
     def sample(self, sim, virial):
         z = sim.state.pos[:, 2]
-        phase = 2 * np.pi * z / self.Lz
-        zc = np.arctan2(np.sin(phase).mean(), np.cos(phase).mean()) * self.Lz / (2 * np.pi)
+        zc = _centre_periodic(z, self.Lz)
         zr = np.mod(z - zc + 0.5 * self.Lz, self.Lz)
         counts = np.bincount(np.minimum((zr / self.Lz * self.nbins).astype(np.int64), self.nbins - 1),
                              minlength=self.nbins)
         return counts / self.bin_volume
-
-
-def _centre_periodic(x, L):
-    """Circular mean of x in a periodic interval of length L."""
-    phase = 2 * np.pi * x / L
-    return np.arctan2(np.sin(phase).mean(), np.cos(phase).mean()) * L / (2 * np.pi)
 
 
 class DensityXZ(Observable):

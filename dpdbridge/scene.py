@@ -503,9 +503,8 @@ def _check_bridge(scene, rlist):
     if Lz < need_z:
         raise SceneError(f"box.size: Lz = {Lz:g} is too short: needs >= h + 2 wall_thickness + 4 (r_c + skin) = "
                          f"{need_z:g}")
-    for k in ("equilibration",):
-        if run[k] % out["every"]:
-            raise SceneError(f"run.{k}: must be a multiple of output.every ({out['every']}) for a bridge")
+    if run["equilibration"] % out["every"]:
+        raise SceneError(f"run.equilibration: must be a multiple of output.every ({out['every']}) for a bridge")
     for k in ("equilibration", "sampling"):
         if sh[k] % out["every"]:
             raise SceneError(f"shear.{k}: must be a multiple of output.every ({out['every']})")

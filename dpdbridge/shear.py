@@ -31,8 +31,6 @@ class Protocol:
         self.du = sh["du"]
         self.u_end = sh["u_end_resolved"]
         self.dt = run["dt"]
-        self.L = geo["L"]
-        self.break_fraction = sh["break_fraction"]
         eq0 = run["equilibration"]
         if self.mode == "ramp":
             self.v = sh["velocity"]
@@ -120,6 +118,7 @@ class PadDrive:
     def __init__(self, protocol, solid="top", free_gap=None):
         self.protocol = protocol
         self.solid = solid
+        self.s = None                   # the solid's index in Walls, set by attach
         self.base_lo = None
         self.base_hi = None
         self.free_gap = free_gap        # None, or (compliance, load, max step)
@@ -157,14 +156,14 @@ class PadDrive:
     def attach(self, walls, st):
         """Record the pad's bounds at u = 0 (the geometry's, also on a resume), put the pad
         where the protocol has it at st.step and set its velocity for the coming step."""
-        s = walls.index(self.solid)
         if self.base_lo is None:
-            self.base_lo = walls.solids[s].lo.copy()
-            self.base_hi = walls.solids[s].hi.copy()
+            self.s = walls.index(self.solid)
+            self.base_lo = walls.solids[self.s].lo.copy()
+            self.base_hi = walls.solids[self.s].hi.copy()
         self._set(walls, st, st.step)
 
     def _set(self, walls, st, step):
-        s = walls.index(self.solid)
+        s = self.s
         u, z = self.protocol.u(step), self.z(step)
         sol = walls.solids[s]
         sol.lo = self.base_lo + np.array([u, 0.0, z])
@@ -176,10 +175,9 @@ class PadDrive:
 
     def move(self, walls, st, dt):
         """The step st.step -> st.step + 1 has just drifted the fluid: move the pad with it."""
-        s = walls.index(self.solid)
         step = st.step
         shift = self.protocol.u(step + 1) - self.protocol.u(step)
-        sol = walls.solids[s]
+        sol = walls.solids[self.s]
         p = st.pos[sol.start:sol.stop]
         if shift != 0.0:
             p[:, 0] += shift
@@ -250,6 +248,10 @@ class _Summary(Observable):
         return False
 
 
+# the per-sample observables a stage's summary is made from (also re-read on a resume)
+STAGE_SERIES = ("u", "gap", "force_top", "force_bottom", "force_top_conservative", "force_bottom_conservative",
+                "contact_density_bottom", "contact_density_top")
+
 SUMMARY = (("qs_u", ()), ("qs_gap", ()), ("qs_samples", ()), ("qs_force_top", (3,)), ("qs_force_bottom", (3,)),
            ("qs_force_top_conservative", (3,)), ("qs_force_bottom_conservative", (3,)), ("qs_contact_lines", (4,)),
            ("qs_wet_length", (2,)), ("qs_pad_z", ()), ("qs_pad_dz", ()))
@@ -282,8 +284,7 @@ class Stages:
         return ts, [_Summary(n, s) for n, s in SUMMARY]
 
     def add(self, named):
-        for k in ("u", "gap", "force_top", "force_bottom", "force_top_conservative", "force_bottom_conservative",
-                  "contact_density_bottom", "contact_density_top"):
+        for k in STAGE_SERIES:
             self.sums[k] = self.sums.get(k, 0.0) + np.asarray(named[k], dtype=float)
         self.n += 1
 

@@ -261,8 +261,8 @@ class Simulation:
         """After a resume: re-add the samples of the unfinished stage from the output."""
         if self.stages is None:
             return
-        names = ("u", "gap", "force_top", "force_bottom", "force_top_conservative", "force_bottom_conservative",
-                 "contact_density_bottom", "contact_density_top")
+        from .shear import STAGE_SERIES as names
+
         steps = h5["observables"]["u"]["step"][:]
         done = h5["observables"]["qs_u"]["step"][:]
         after = done[-1] if done.size else 0

@@ -63,6 +63,15 @@ def tile(sample, period, lo, hi):
     return pts[keep]
 
 
+@njit(cache=True, inline="always")
+def _inside(pos, i, lo, hi, faces, s):
+    """Whether point i lies in solid s (axes without faces, which it spans, always count)."""
+    for d in range(3):
+        if (faces[s, 2 * d] or faces[s, 2 * d + 1]) and not (lo[s, d] <= pos[i, d] < hi[s, d]):
+            return False
+    return True
+
+
 @njit(cache=True)
 def _reflect(pos, vel, n_fluid, lo, hi, faces, svel, box, periodic, momentum):
     """Bounce back every fluid particle inside a solid; returns how many are still inside
@@ -75,11 +84,7 @@ def _reflect(pos, vel, n_fluid, lo, hi, faces, svel, box, periodic, momentum):
     stuck = 0
     for i in range(n_fluid):
         for s in range(ns):
-            inside = True
-            for d in range(3):
-                if (faces[s, 2 * d] or faces[s, 2 * d + 1]) and not (lo[s, d] <= pos[i, d] < hi[s, d]):
-                    inside = False
-            if not inside:
+            if not _inside(pos, i, lo, hi, faces, s):
                 continue
             best = np.inf
             bd = -1
@@ -108,11 +113,7 @@ def _reflect(pos, vel, n_fluid, lo, hi, faces, svel, box, periodic, momentum):
                 vel[i, d] = v_new
     for i in range(n_fluid):
         for s in range(ns):
-            inside = True
-            for d in range(3):
-                if (faces[s, 2 * d] or faces[s, 2 * d + 1]) and not (lo[s, d] <= pos[i, d] < hi[s, d]):
-                    inside = False
-            if inside:
+            if _inside(pos, i, lo, hi, faces, s):
                 stuck += 1
     return stuck
 
@@ -178,19 +179,6 @@ class Walls:
     def index(self, name):
         return [s.name for s in self.solids].index(name)
 
-    def translate(self, s, st, shift):
-        """Move solid s and its particles by shift [3]."""
-        sol = self.solids[s]
-        sol.lo = sol.lo + shift
-        sol.hi = sol.hi + shift
-        p = st.pos[sol.start:sol.stop]
-        p += shift
-        for d in range(3):
-            if self.periodic[d]:
-                p[:, d] %= self.box[d]
-        self.lo[s] = sol.lo
-        self.hi[s] = sol.hi
-
     def set_velocity(self, s, st, v):
         sol = self.solids[s]
         sol.velocity = np.asarray(v, dtype=float)
@@ -225,19 +213,3 @@ class Walls:
         self.momentum_steps = 0
         return out
 
-
-class ConstantVelocity:
-    """Drive that moves one solid at a constant velocity (a sliding wall)."""
-
-    def __init__(self, solid, velocity):
-        self.solid = solid
-        self.velocity = np.asarray(velocity, dtype=float)
-
-    def describe(self):
-        return f"moving solid {self.solid}: velocity {self.velocity.tolist()}"
-
-    def start(self, walls, st):
-        walls.set_velocity(walls.index(self.solid), st, self.velocity)
-
-    def move(self, walls, st, dt):
-        walls.translate(walls.index(self.solid), st, self.velocity * dt)

@@ -278,23 +278,10 @@ def test_the_shipped_calibration_is_monotone_and_matches_the_default_liquid():
     assert np.all(np.diff([t.a_sw(x) for x in np.linspace(lo, hi, 50)]) > 0)
 
 
-DROP_SMALL = """
-[box]
-size = [34.0, 4.0, 12.0]
-[geometry]
-kind = "droplet"
-radius = 4.0
-[wetting]
-A_sw = -28.0
-[run]
-steps = 4000
-equilibration = 2000
-[output]
-every = 10
-checkpoint = 1000
-field_every = 50
-observables = ["temperature", "density_xz"]
-"""
+# the droplet scene, larger, longer, and sampling the density field
+DROP_SMALL = ["box.size=[34.0, 4.0, 12.0]", "geometry.radius=4.0", "wetting.A_sw=-28.0", "run.steps=4000",
+              "run.equilibration=2000", "output.checkpoint=1000", "output.field_every=50",
+              "output.observables=['temperature', 'density_xz']"]
 
 
 def test_wettability_spreads_beads_and_orders_the_contact_angle(tmp_path):
@@ -306,7 +293,8 @@ def test_wettability_spreads_beads_and_orders_the_contact_angle(tmp_path):
     angles = []
     for a_sw, start in ((-80.0, 20.0), (-28.0, 90.0), (-16.0, 90.0)):
         path = tmp_path / f"d{a_sw}.h5"
-        scene = scenes.parse(DROP_SMALL, overrides=[f"wetting.A_sw={a_sw}", f"geometry.initial_angle={start}"])
+        scene = scenes.parse(DROPLET, overrides=DROP_SMALL + [f"wetting.A_sw={a_sw}",
+                                                              f"geometry.initial_angle={start}"])
         simulation.run(scene, path, quiet=True, log=lambda m: None)
         r = droplet.analyze(path, discard=2000)
         angles.append(r["contact_angle"])
