@@ -133,3 +133,19 @@ def test_free_gap_with_strong_adhesion_moves_the_pad_and_resumes_exactly(tmp_pat
     assert gap.min() < 3.0 - 1e-6 or gap.max() > 3.0 + 1e-6
     sim = simulation.Simulation(scene)
     assert sim.walls.drive.free_gap is not None
+
+
+def test_square_pads_hold_a_bridge_with_its_lines_at_the_edges():
+    """Square L x L pads (not periodic along y): the bridge stays on them, nothing leaks
+    into them, and at u = 0 the contact lines sit at the pad edges."""
+    text = BRIDGE.replace("L = 12.0", "L = 8.0").replace("size = [24.0, 4.0, 11.0]", "size = [20.0, 17.0, 11.0]")
+    sim = run_steps(text, 300, "geometry.pad='square'", "shear.mode='none'", "run.steps=400",
+                    "shear.sampling=100")
+    assert fluid_inside(sim) == 0
+    assert sim.bridge["y_extent"] == (4.5, 12.5)
+    p = sim.state.pos[:sim.n_fluid]
+    assert np.mean((p[:, 1] > 3.0) & (p[:, 1] < 14.0)) > 0.999   # the liquid stays over the pads along y too
+    assert sim.stages.connected(sim)
+    probe = sim.stages.probe
+    lines, wet = sim.stages.lines(0.0, probe.profile(sim, "bottom", 0.0), probe.profile(sim, "top", 0.0))
+    assert lines == pytest.approx([-4.0, 4.0, -4.0, 4.0], abs=1.0)
