@@ -365,14 +365,13 @@ def _analyze_arrays(path, bridge, steps, u_all, data, n_completed, discard):
     if not rows:
         raise ValueError(f"{path}: no u-step with samples to analyse (after discard = {discard})")
 
+    # the outbound sweep, up to the largest u, is compared with the model; the u-steps
+    # after it (shear.sweep = 'return') form the return branch, reported on its own
+    k_out = int(np.argmax([r["u"] for r in rows])) + 1
+    rows, back = rows[:k_out], rows[k_out:]
     u = np.array([r["u"] for r in rows])
-    # the outbound sweep: up to the largest u (a return sweep would mix in hysteresis)
-    k_out = int(np.argmax(u)) + 1
-    if k_out < u.size:
-        notes.append(f"{u.size - k_out} u-step(s) after the largest u left out of the "
-                     "breakpoint fit (return sweep)")
     bin_w = float(np.median(np.diff(edges)))
-    bps = {p: wet_length_breakpoint(u[:k_out], [r[f"wet_{p}"] for r in rows[:k_out]],
+    bps = {p: wet_length_breakpoint(u, [r[f"wet_{p}"] for r in rows],
                                     min_drop=FALL_FLOOR_BINS * bin_w) for p in PADS}
     ub = {p: bps[p].u_b for p in PADS}
     seen = sorted(v for v in ub.values() if math.isfinite(v))
@@ -403,8 +402,33 @@ def _analyze_arrays(path, bridge, steps, u_all, data, n_completed, discard):
         notes.append(f"the run did not reach u_max = {umax:.4g} (largest u = {u.max():.4g}): "
                      "no relative error at u_max")
 
-    def col(key):
+    def col(key, rows=rows):
         return _json_list([r.get(key, np.nan) for r in rows])
+
+    plateau, plateau_err = r3_plateau(Fg, Fg_err, regime_model)
+    ret = None
+    if back:
+        # hysteresis: the return branch minus the outbound branch at the same u (matched
+        # to a tenth of the smallest u-step); the outbound error and the return error add
+        ub_ = np.array([r["u"] for r in back])
+        Fb = np.array([r["F"] for r in back]) / norm
+        Fb_err = np.array([r["F_err"] for r in back]) / norm
+        tol = 0.1 * (float(np.min(np.diff(u))) if u.size > 1 else 1.0)
+        dF, dF_err = [], []
+        for x, f, e in zip(ub_, Fb, Fb_err):
+            j = int(np.argmin(np.abs(u - x)))
+            ok = abs(u[j] - x) <= tol
+            dF.append(f - Fg[j] if ok else np.nan)
+            dF_err.append(math.hypot(e, Fg_err[j]) if ok else np.nan)
+        dF, dF_err = np.array(dF), np.array(dF_err)
+        fin = np.isfinite(dF)
+        chi2 = float(np.sum((dF[fin] / dF_err[fin]) ** 2)) if fin.any() else None
+        ret = {"u": _json_list(ub_), "F_over_gammaL": _json_list(Fb), "F_over_gammaL_err": _json_list(Fb_err),
+               "hysteresis": _json_list(dF), "hysteresis_err": _json_list(dF_err),
+               "hysteresis_max": _json_float(np.nanmax(np.abs(dF))) if fin.any() else None,
+               "hysteresis_chi2": chi2, "hysteresis_n": int(fin.sum()),
+               "contact_lines": {k: _json_list([r["lines"][k] for r in back]) for k in CONTACT_LINES},
+               "wet_length": {p: _json_list([r[f"wet_{p}"] for r in back]) for p in PADS}}
 
     res = {
         "file": path, "pad": pad, "confinement": confinement,
@@ -445,9 +469,22 @@ def _analyze_arrays(path, bridge, steps, u_all, data, n_completed, discard):
         "F_model_at_umax": _json_float(Fm_at),
         "rel_err_at_umax": None if rel is None else _json_float(rel),
         "rel_err_at_umax_err": None if rel_err is None else _json_float(rel_err),
+        "R3_plateau": _json_float(plateau), "R3_plateau_err": _json_float(plateau_err),
+        "R3_plateau_model": _json_float(-(math.cos(tb) + math.cos(tt))),
+        "return": ret,
         "notes": notes,
     }
     return res
+
+
+def r3_plateau(Fg, Fg_err, regime_model):
+    """The mean F/(gamma W) over the u-steps the model puts in R3 (where the model's force is
+    the constant -(cos theta_t + cos theta_b)) and its error; nan, nan without such steps."""
+    Fg, Fg_err = np.asarray(Fg, dtype=float), np.asarray(Fg_err, dtype=float)
+    sel = np.array([m == "R3" for m in regime_model], dtype=bool) & np.isfinite(Fg)
+    if not sel.any():
+        return float("nan"), float("nan")
+    return float(Fg[sel].mean()), float(np.sqrt(np.sum(Fg_err[sel] ** 2)) / sel.sum())
 
 
 # ------------------------------------------------------------------------ summary
@@ -495,6 +532,16 @@ def format_summary(result):
                      f"{r['F_over_gammaL_at_umax']:.4f} +- {r['F_over_gammaL_at_umax_err']:.4f}, "
                      f"model {r['F_model_at_umax']:.4f}, relative error "
                      f"{100 * r['rel_err_at_umax']:+.1f} +- {100 * r['rel_err_at_umax_err']:.1f} %")
+    if r.get("R3_plateau") is not None:
+        lines.append(f"R3 plateau (mean over the model's R3 u-steps): F/(gamma {norm}) = "
+                     f"{r['R3_plateau']:.4f} +- {r['R3_plateau_err']:.4f}, model -(cos theta_t + cos theta_b) = "
+                     f"{r['R3_plateau_model']:.4f}")
+    ret = r.get("return")
+    if ret:
+        lines.append(f"return branch: {len(ret['u'])} u-steps back to u = {ret['u'][-1]:.3g}; hysteresis "
+                     f"(return - outbound F/(gamma {norm}) at the same u): largest |dF| "
+                     f"{_f(ret['hysteresis_max'], '{:.4f}')}, chi2 = {_f(ret['hysteresis_chi2'], '{:.1f}')} "
+                     f"for {ret['hysteresis_n']} u (chi2 ~ n: no hysteresis resolved)")
     if not all(r["F_block_converged"]):
         bad = [r["stage"][i] for i, c in enumerate(r["F_block_converged"]) if not c]
         lines.append(f"note: block error of F not levelled off in stage(s) {bad}: "

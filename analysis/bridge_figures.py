@@ -82,6 +82,11 @@ def force_figure(r, path):
     ax.errorbar(u / h, _arr(r["F_over_gammaL"]), _arr(r["F_over_gammaL_err"]), fmt="o",
                 ms=4, color="tab:blue", capsize=2, lw=1,
                 label="DPD, $(F_{top}-F_{bottom})/2$")
+    ret = r.get("return")
+    if ret:
+        ax.errorbar(_arr(ret["u"]) / h - 0.004 * xmax / h, _arr(ret["F_over_gammaL"]), _arr(ret["F_over_gammaL_err"]),
+                    fmt="D", ms=3.5, mfc="none", color="tab:red", capsize=2, lw=0.8,
+                    label="DPD, return sweep")
     _bounds(ax, r)
     ax.set_ylabel(rf"$F/(\gamma {norm})$")
     ymin = min(float(np.min(model.F1(x, h))), float(np.nanmin(_arr(r["F_over_gammaL"])))) - 0.1
@@ -92,6 +97,10 @@ def force_figure(r, path):
     for p, col, m in (("bottom", "tab:brown", "v"), ("top", "tab:olive", "^")):
         axw.plot(u / h, _arr(r["wet_fraction"][p]), marker=m, ms=4, lw=1, color=col,
                  label=f"{p} pad")
+    if ret:
+        for p, col in (("bottom", "tab:brown"), ("top", "tab:olive")):
+            axw.plot(_arr(ret["u"]) / h, _arr(ret["wet_length"][p]) / r["L"], ls=":", marker="D", ms=3,
+                     mfc="none", lw=0.8, color=col, label=f"{p} pad, return")
     _bounds(axw, r, label=False)
     axw.set_xlabel("$u/h$")
     axw.set_ylabel("wet length / $L$")

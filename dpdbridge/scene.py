@@ -117,6 +117,9 @@ SCHEMA = {
         "du": Key("float", 0.25, "displacement step (steps), or the width of the u bins (ramp)", positive=True),
         "u_end": Key("float", None, "last displacement; give this or u_end_h", optional=True, low=0.0),
         "u_end_h": Key("float", None, "last displacement as a multiple of geometry.h", optional=True, low=0.0),
+        "sweep": Key("str", "forward", "steps: 'forward' (0 to u_end) or 'return' (0 to u_end and back to 0 in the "
+                     "same steps: the return branch measures the hysteresis, i.e. how far the run is from "
+                     "quasi-static)", choices=("forward", "return")),
         "move_velocity": Key("float", 0.1, "steps: pad velocity while it moves by du", positive=True),
         "equilibration": Key("int", 1000, "steps: steps after each move before sampling (a multiple of "
                              "output.every)", low=0),
@@ -487,6 +490,8 @@ def _check_bridge(scene, rlist):
     if sh["gap"] == "free" and sh["mode"] != "steps":
         raise SceneError(f"shear.gap: 'free' needs shear.mode = 'steps' (the gap is updated between stages), "
                          f"not {sh['mode']!r}")
+    if sh["sweep"] == "return" and sh["mode"] != "steps":
+        raise SceneError(f"shear.sweep: 'return' needs shear.mode = 'steps', not {sh['mode']!r}")
     if sh["gap"] == "fixed":
         for k in ("gap_compliance",):
             if sh[k] is not None:

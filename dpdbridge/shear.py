@@ -40,7 +40,12 @@ class Protocol:
             self.nstages = int(round(self.u_end / self.du)) + 1
             return
         k_last = int(math.ceil(self.u_end / self.du - 1e-9)) if self.mode == "steps" else 0
-        self.u_stage = np.array([min(k * self.du, self.u_end) for k in range(k_last + 1)])
+        out = [min(k * self.du, self.u_end) for k in range(k_last + 1)]
+        self.sweep = sh["sweep"] if self.mode == "steps" else "forward"
+        if self.sweep == "return":               # back through the same u, down to 0
+            out += out[-2::-1]
+        self.u_stage = np.array(out)
+        k_last = len(out) - 1
         start, move_end, sample_start, end, vel = [], [], [], [], []
         s = 0
         for k in range(k_last + 1):
@@ -50,7 +55,7 @@ class Protocol:
                 n_eq = eq0
             else:
                 step_u = self.u_stage[k] - self.u_stage[k - 1]
-                n_move = int(math.ceil(step_u / (sh["move_velocity"] * self.dt) / self.every)) * self.every
+                n_move = int(math.ceil(abs(step_u) / (sh["move_velocity"] * self.dt) / self.every)) * self.every
                 v = step_u / (n_move * self.dt)
                 n_eq = sh["equilibration"]
             move_end.append(s + n_move)
@@ -70,7 +75,8 @@ class Protocol:
         if self.mode == "ramp":
             return (f"shear: ramp of the top pad at v = {self.v:g} to u = {self.u_end:g} after {self.eq0} steps, "
                     f"samples binned by du = {self.du:g}; {self.total} steps")
-        return (f"shear: {self.nstages} quasi-static steps of du = {self.du:g} to u = {self.u_end:g}; "
+        back = " and back to 0" if self.sweep == "return" else ""
+        return (f"shear: {self.nstages} quasi-static steps of du = {self.du:g} to u = {self.u_end:g}{back}; "
                 f"{self.total} steps")
 
     def stage_of(self, step):

@@ -46,7 +46,7 @@ def _profile(x, rear, front, rho, width=0.5):
 
 def write_bridge_run(path, L=20.0, h=5.0, W=10.0, tb=65.0, tt=50.0, us=None, n=128,
                      bias=1.0, sigma=2.0, phi=0.5, pad="strip", seed=0, frames=True,
-                     gamma=7.0, gamma_err=0.07, bridge_attr=True, skip=()):
+                     gamma=7.0, gamma_err=0.07, bridge_attr=True, skip=(), hysteresis=0.0):
     """A synthetic bridge run in the engine's layout; returns the true u-steps."""
     rng = np.random.default_rng(seed)
     us = np.arange(0.0, 6.01, 0.25) if us is None else np.asarray(us, float)
@@ -62,6 +62,8 @@ def write_bridge_run(path, L=20.0, h=5.0, W=10.0, tb=65.0, tt=50.0, us=None, n=1
         st = k * stage_len + eq + every * np.arange(n)
         steps.append(st)
         F = bias * norm * float(model.force(u, h, math.radians(tb), math.radians(tt)))
+        if k > int(np.argmax(us)):                  # the return branch
+            F += hysteresis * norm
         obs["u"].append(np.full(n, u))
         obs["gap"].append(np.full(n, h))
         obs["stage"].append(np.full(n, float(k)))
@@ -335,3 +337,31 @@ def test_a_creeping_contact_line_is_not_a_depinning():
     slide = np.where(u < 2.0, 32.0, 32.0 - (u - 2.0))
     bp = wet_length_breakpoint(u, slide, min_drop=0.25)
     assert bp.found and bp.u_b == pytest.approx(2.0, abs=0.05)
+
+
+@pytest.mark.parametrize("offset", [0.0, 0.5])
+def test_return_branch_is_kept_out_of_the_model_comparison_and_gives_the_hysteresis(tmp_path, offset):
+    """Out to u = 6 and back: the outbound result is that of the outbound-only run, and
+    the return branch's difference from it is the hysteresis put in (0, or 0.5 in
+    F/(gamma W)), to its error bar."""
+    out = np.arange(0.0, 6.01, 0.25)
+    write_bridge_run(tmp_path / "out.h5", us=out, seed=3)
+    write_bridge_run(tmp_path / "back.h5", us=np.r_[out, out[-2::-1]], seed=3, hysteresis=offset)
+    a, b = bridge.analyze(tmp_path / "out.h5"), bridge.analyze(tmp_path / "back.h5")
+    assert a["return"] is None and b["u"] == a["u"]
+    assert b["rel_err_at_umax"] == a["rel_err_at_umax"] and b["R3_plateau"] == a["R3_plateau"]
+    ret = b["return"]
+    assert ret["u"] == out[-2::-1].tolist() and ret["hysteresis_n"] == out.size - 1
+    d, e = np.array(ret["hysteresis"]), np.array(ret["hysteresis_err"])
+    assert abs(d.mean() - offset) < 4 * np.sqrt(np.sum(e ** 2)) / d.size
+    n = ret["hysteresis_n"]
+    if offset == 0.0:
+        assert ret["hysteresis_chi2"] < n + 4 * np.sqrt(2 * n)
+    else:
+        assert ret["hysteresis_chi2"] > 10 * n
+    assert "return branch" in bridge.format_summary(b)
+
+
+def test_r3_plateau_is_the_model_constant_for_an_unbiased_run(result):
+    assert result["R3_plateau_model"] == pytest.approx(-(math.cos(math.radians(65)) + math.cos(math.radians(50))))
+    assert abs(result["R3_plateau"] - result["R3_plateau_model"]) < 4 * result["R3_plateau_err"]

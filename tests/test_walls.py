@@ -316,3 +316,37 @@ def test_contact_lines_are_interpolated_or_at_the_pad_edge():
     prof[[4, 5]] = 5.5   # a density that varies but never crosses the level
     assert contact_lines(prof, edges, 3.0, -3.0, 5.0) == (-3.0, 5.0)
     assert contact_lines(np.zeros(xc.size), edges, 3.0, -3.0, 5.0) != contact_lines(prof, edges, 3.0, -3.0, 5.0)
+
+
+def test_return_sweep_goes_back_to_zero_and_resumes_exactly(tmp_path):
+    """shear.sweep = 'return': the pad goes out to u_end and back through the same u to 0,
+    every finished stage records its u, and a run stopped on the way back and resumed is
+    the straight run bit for bit."""
+    text = BRIDGE.replace("u_end = 2.0", "u_end = 2.0\nsweep = \"return\"")
+    scene = scenes.parse(text)
+    a, b = tmp_path / "a.h5", tmp_path / "b.h5"
+    simulation.run(scene, a, quiet=True, log=lambda m: None)
+    sim = simulation.Simulation(scene)
+    total = sim.total_steps()
+    stop = int(sim.protocol.end[3]) - 100          # inside the last-but-one stage (u = 1, back)
+    simulation.run(scenes.parse(text, overrides=[("run", "steps", stop)]), b, quiet=True, log=lambda m: None)
+    simulation.run(scene, b, resume=True, quiet=True, log=lambda m: None)
+    from dpdbridge import output
+    with output.open_run(a) as h5:
+        qs_u = h5["observables"]["qs_u"]["value"][:].ravel()
+        u_last = h5["observables"]["u"]["value"][-1]
+    assert np.allclose(qs_u, [0.0, 1.0, 2.0, 1.0, 0.0])
+    assert float(np.ravel(u_last)[0]) == 0.0
+    fa, qa, xa = _final(a)
+    fb, qb, xb = _final(b)
+    assert fa[0] == fb[0] == total
+    for u, v in zip(fa[1:], fb[1:]):
+        assert np.array_equal(u, v)
+    for k in qa:
+        assert np.array_equal(qa[k], qb[k]), k
+    assert np.array_equal(xa, xb)
+
+
+def test_return_sweep_is_refused_for_a_ramp():
+    with pytest.raises(scenes.SceneError, match="shear.sweep"):
+        scenes.parse(BRIDGE.replace("u_end = 2.0", "u_end = 2.0\nsweep = \"return\"\nmode = \"ramp\""))
