@@ -31,12 +31,37 @@ Surface Evolver runs: per run theta_b-theta_t, AR = h/L, the relative error of
 F/(gamma L) at the model's u_max (measured/model - 1, with its uncertainty from the
 block-averaged force and the surface tension's error; '-' when the run did not reach
 u_max), and the measured against the model's u1 = h cot theta_max and
-u2 = h cot theta_min (measured: where each pad's wet length starts to fall)."""
+u2 = h cot theta_min (measured: where each pad's wet length starts to fall), the mean
+F/(gamma L) over the u-steps the model puts in R3 against -(cos theta_t + cos theta_b),
+and the paper's own Table I error (analytic model against Surface Evolver, in absolute
+value) for the same pair and AR."""
 
 EPILOG = "example:  dpdbridge compare runs/65-50.h5 runs/60-60.h5 --out table1.md"
 
-COLUMNS = ("run", "pad", "θb-θt [deg]", "AR = h/L", "rel. error at u_max [%]",
-           "u1 measured", "u1 model", "u2 measured", "u2 model")
+COLUMNS = ("run", "pad", "θb-θt [deg]", "AR = h/L", "rel. error at u_max [%]", "paper's SE error [%]",
+           "u1 measured", "u1 model", "u2 measured", "u2 model", "R3 plateau F/(γW)", "-(cos θt + cos θb)")
+
+# The seed paper's Table I: |relative error| of the analytic F(u_max) against its Surface
+# Evolver runs, in %, by theta_b-theta_t and AR = h/L (h0 = 25, 50, 100 um for L = 1 mm).
+PAPER_TABLE_I = {
+    "0-0": {1 / 40: 2.7, 1 / 20: 4.2, 1 / 10: 7.4},
+    "65-10": {1 / 40: 2.8, 1 / 20: 5.5, 1 / 10: 16.0},
+    "65-35": {1 / 40: 3.1, 1 / 20: 4.3, 1 / 10: 7.0},
+    "50-50": {1 / 40: 3.2, 1 / 20: 5.4, 1 / 10: 3.7},
+    "65-50": {1 / 40: 4.3, 1 / 20: 7.3, 1 / 10: 7.4},
+    "65-80": {1 / 40: 8.6, 1 / 20: 14.7, 1 / 10: 17.1},
+}
+
+
+def paper_error(theta, ar):
+    """The paper's Table I entry (%) for this pair at this AR (to 1 %), or None."""
+    row = PAPER_TABLE_I.get(theta)
+    if row is None:
+        return None
+    for a, e in row.items():
+        if abs(ar / a - 1) < 0.01:
+            return e
+    return None
 
 
 def _add_arguments(p: argparse.ArgumentParser) -> None:
@@ -92,6 +117,9 @@ def table_row(result: dict) -> dict:
         "rel_err_at_umax": r["rel_err_at_umax"], "rel_err_at_umax_err": r["rel_err_at_umax_err"],
         "u1_measured": r["u1_measured"], "u1_model": r["u1_model"],
         "u2_measured": r["u2_measured"], "u2_model": r["u2_model"],
+        "R3_plateau": r.get("R3_plateau"), "R3_plateau_err": r.get("R3_plateau_err"),
+        "R3_plateau_model": r.get("R3_plateau_model"),
+        "paper_SE_error_percent": paper_error(f"{r['theta_bottom']:g}-{r['theta_top']:g}", r["h"] / r["L"]),
     }
 
 
@@ -105,9 +133,12 @@ def markdown_table(rows: list[dict]) -> str:
     for row in rows:
         rel = "-" if row["rel_err_at_umax"] is None else \
             f"{100 * row['rel_err_at_umax']:+.1f} ± {100 * row['rel_err_at_umax_err']:.1f}"
+        plat = "-" if row.get("R3_plateau") is None else f"{row['R3_plateau']:.3f} ± {row['R3_plateau_err']:.3f}"
         body.append((Path(row["file"]).name, row["pad"], row["theta"], f"{row['AR']:.3g}", rel,
+                     _cell(row.get("paper_SE_error_percent"), "{:.1f}"),
                      _cell(row["u1_measured"]), _cell(row["u1_model"]),
-                     _cell(row["u2_measured"]), _cell(row["u2_model"])))
+                     _cell(row["u2_measured"]), _cell(row["u2_model"]), plat,
+                     _cell(row.get("R3_plateau_model"), "{:.3f}")))
     widths = [max(len(c), *(len(b[i]) for b in body)) for i, c in enumerate(COLUMNS)]
     line = (lambda cells: "| " + " | ".join(c.ljust(w) for c, w in zip(cells, widths)) + " |")
     out = [line(COLUMNS), "|" + "|".join("-" * (w + 2) for w in widths) + "|"]

@@ -21,7 +21,7 @@ import numpy as np
 
 from . import scene as scenes
 from .shear import Protocol
-from .sweep import Job, cost, logger, run_jobs
+from .sweep import Job, cost, logger, run_jobs, steps_done
 
 # name: (knob, value shown, overrides)
 VARIANTS = {
@@ -38,7 +38,29 @@ VARIANTS = {
                                      "run.equilibration=670"]),
     "equilibration_0": ("equilibration per u", 0, ["shear.equilibration=0"]),
     "fast_move": ("pad velocity (not quasi-static)", 1.0, ["shear.move_velocity=1.0", "shear.equilibration=0"]),
+    # out and back through the same u: the return branch's difference from the outbound
+    # one is the hysteresis, i.e. how far the standard protocol is from quasi-static
+    "return": ("sweep", "out and back", ["shear.sweep='return'"]),
+    # the same physical time per u as the reference scene (dt 0.01), in more, smaller steps
+    "dt_0.005": ("time step", 0.005, ["run.dt=0.005", "shear.sampling=10000", "shear.equilibration=1000",
+                                       "run.equilibration=4000"]),
+    "dt_0.04": ("time step", 0.04, ["run.dt=0.04", "shear.sampling=1250", "shear.equilibration=130",
+                                     "run.equilibration=500"]),
+    # resolution: the same AR = 1/8 and u/h steps, the gap h resolved by more r_c (the
+    # interface width stays about 1 r_c, so it is a smaller part of the meniscus)
+    "h_6": ("resolution h/r_c", 6, ["geometry.h=6.0", "geometry.L=48.0", "box.size=[66.0, 4.0, 14.0]",
+                                    "shear.du=0.75", "shear.u_end=6.0"]),
+    "h_8": ("resolution h/r_c", 8, ["geometry.h=8.0", "geometry.L=64.0", "box.size=[86.0, 4.0, 16.0]",
+                                    "shear.du=1.0", "shear.u_end=8.0"]),
 }
+
+# the time steps of the stability scan (where the integration breaks), and the physical
+# time each one runs at u = 0
+SCAN_DT = (0.01, 0.02, 0.03, 0.04, 0.05, 0.06, 0.07, 0.08)
+SCAN_TIME = 40.0
+# CPU seconds per particle-step on the 2-core machine (one thread), from the study's
+# first runs; only used to plan a --budget before any run of this study has finished
+DEFAULT_RATE = 1.5e-6
 
 DEFAULT_SCENE = Path(__file__).resolve().parents[1] / "inputs" / "study" / "reference.toml"
 
@@ -63,12 +85,7 @@ def _scene_for(scene_path, overrides):
 
 
 def _plateau(r):
-    F = np.array([np.nan if x is None else x for x in r["F_over_gammaL"]], dtype=float)
-    E = np.array([np.nan if x is None else x for x in r["F_over_gammaL_err"]], dtype=float)
-    sel = np.array([m == "R3" for m in r["regime_model"]]) & np.isfinite(F)
-    if not sel.any():
-        return float("nan"), float("nan")
-    return float(F[sel].mean()), float(np.sqrt(np.sum(E[sel] ** 2)) / sel.sum())
+    return _val(r.get("R3_plateau")), _val(r.get("R3_plateau_err"))
 
 
 def _val(x):
@@ -101,8 +118,73 @@ def measure(results, costs):
             "u1": _val(r.get("u1_measured")), "u2": _val(r.get("u2_measured")),
             "u1_model": _val(r.get("u1_model")), "u2_model": _val(r.get("u2_model")),
             "estimators": _estimators(r),
+            "hysteresis_max": _val((r.get("return") or {}).get("hysteresis_max")),
+            "hysteresis_chi2": _val((r.get("return") or {}).get("hysteresis_chi2")),
+            "hysteresis_n": (r.get("return") or {}).get("hysteresis_n", 0),
+            "hysteresis_mean": _hysteresis_mean(r.get("return")),
         })
     return rows
+
+
+def _hysteresis_mean(ret):
+    """(mean, error) of the return-minus-outbound F/(gamma W) over the matched u."""
+    if not ret:
+        return None
+    d = np.array([np.nan if x is None else x for x in ret["hysteresis"]], dtype=float)
+    e = np.array([np.nan if x is None else x for x in ret["hysteresis_err"]], dtype=float)
+    ok = np.isfinite(d) & np.isfinite(e)
+    if not ok.any():
+        return None
+    return [float(d[ok].mean()), float(np.sqrt(np.sum(e[ok] ** 2)) / ok.sum())]
+
+
+def particles(scene):
+    """Particles of a bridge scene, about: the liquid L h W and two pads L W thick."""
+    g = scene["geometry"]
+    W = scene["box"]["size"][1] if g["pad"] == "strip" else g["L"]
+    return int(g["density"] * (g["L"] * g["h"] * W + 2 * g["L"] * W * g["wall_thickness"]))
+
+
+def stability_scan(scene_text, walls, dts=SCAN_DT, time_units=SCAN_TIME, log=print):
+    """The reference bridge at rest (u = 0) at each time step for `time_units` of time:
+    the fluid's kinetic temperature (mean over the second half, and its block error) or
+    the step and message with which the engine's guards stopped it.  In-process, one
+    thread; a few CPU seconds per dt."""
+    import time as _time
+
+    from analysis.blocking import block_average
+    from .simulation import RunError, Simulation
+
+    rows = []
+    for dt in dts:
+        sc = scenes.parse(scene_text, overrides=[f"run.dt={dt}", "shear.mode='none'", "run.steps=1000000"] + walls)
+        t0 = _time.process_time()
+        sim = Simulation(sc)
+        n = int(round(time_units / dt))
+        T, outcome = [], "stable"
+        try:
+            while sim.state.step < n:
+                sim.advance(10)
+                if sim.state.step > n // 2:
+                    v = sim.state.vel[:sim.n_fluid]
+                    v = v - v.mean(axis=0)
+                    T.append(float((v * v).sum() / (3 * v.shape[0] - 3)))
+        except RunError as e:
+            outcome = str(e).split(";")[0]
+        b = block_average(np.array(T)) if len(T) > 16 else None
+        rows.append({"dt": dt, "steps": int(sim.state.step), "outcome": outcome,
+                     "T": None if b is None else float(b.mean), "T_err": None if b is None else float(b.err),
+                     "cpu_s": _time.process_time() - t0})
+        log(f"stability dt = {dt:g}: {outcome}" + ("" if b is None else f", kT = {b.mean:.4f} +- {b.err:.4f}"))
+    return rows
+
+
+def stability_table(rows):
+    lines = ["| dt | steps run | outcome | fluid kT (second half) | CPU-s |", "|---|---|---|---|---|"]
+    for r in rows:
+        T = "-" if r["T"] is None else f"{r['T']:.4f} +- {r['T_err']:.4f}"
+        lines.append(f"| {r['dt']:g} | {r['steps']} | {r['outcome']} | {T} | {r['cpu_s']:.0f} |")
+    return "\n".join(lines) + "\n"
 
 
 def _estimators(r):
@@ -138,6 +220,13 @@ def table(rows):
     lines.append("")
     lines.append(f"model: u1 = {m['u1_model']:.2f}, u2 = {m['u2_model']:.2f}, R3 plateau "
                  f"-(cos theta_t + cos theta_b) = {m['plateau_model']:.3f}")
+    for r in rows:
+        if r["hysteresis_mean"] is not None:
+            m, e = r["hysteresis_mean"]
+            lines.append("")
+            lines.append(f"{r['name']}: return minus outbound F/(gamma W) at the same u, mean over "
+                         f"{r['hysteresis_n']} u: {m:+.3f} +- {e:.3f}; chi2 = {r['hysteresis_chi2']:.1f} for "
+                         f"{r['hysteresis_n']} u; largest |difference| {r['hysteresis_max']:.3f}")
     lines.append("")
     lines.append("Force estimators (mean standard error of F/(gamma W) per u, same runs):")
     lines.append("")
@@ -188,6 +277,28 @@ def pareto(rows, path):
     plt.close(fig)
 
 
+def plan(jobs, budget, log):
+    """The jobs that fit in `budget` CPU seconds, in the order given (the reference first):
+    each job's cost is predicted from its particle-steps at the CPU seconds per
+    particle-step of this study's finished runs (DEFAULT_RATE before any); the cost
+    already spent on a job counts as spent.  Returns (kept, skipped names)."""
+    done = [j for j in jobs if cost(j.path)["cpu_s"] > 0 and steps_done(j.path) >= j.steps]
+    work = sum(j.steps * j.particles for j in done)
+    rate = sum(cost(j.path)["cpu_s"] for j in done) / work if work else DEFAULT_RATE
+    kept, skipped, used = [], [], 0.0
+    for j in jobs:
+        spent = cost(j.path)["cpu_s"]
+        left = max(j.steps - steps_done(j.path), 0) * j.particles * rate
+        if budget is not None and used + spent + left > budget and j.name != "reference":
+            skipped.append(f"{j.name} (~{spent + left:.0f} CPU-s)")
+            continue
+        kept.append(j)
+        used += spent + left
+    log(f"study plan: {len(kept)} runs, about {used:.0f} CPU-s in all at {rate * 1e6:.2f} CPU-us per particle-step"
+        + (f"; over the budget of {budget:g} CPU-s, left out: {', '.join(skipped)}" if skipped else ""))
+    return kept, skipped
+
+
 def main(args):
     from analysis import bridge
 
@@ -197,6 +308,8 @@ def main(args):
     names = args.only or list(VARIANTS)
     if "reference" not in names:
         names = ["reference"] + names
+    if args.budget is not None and args.budget <= 0:
+        raise scenes.SceneError(f"--budget: must be > 0 CPU seconds (got {args.budget:g})")
     # every run gets the wettability of the reference scene as A_sw, resolved here once: a
     # calibration table changed while the study runs must not give its runs different walls
     ref = scenes.parse(scenes.load_text(args.scene), origin=str(args.scene))
@@ -214,14 +327,29 @@ def main(args):
         variant.write_text(text)
         scene = scenes.parse(text, origin=str(variant), overrides=overrides)
         args_run = [str(variant)] + [x for o in overrides for x in ("--set", o)]
-        jobs.append(Job(name, out / f"{name}.h5", args_run, Protocol(scene).total))
+        jobs.append(Job(name, out / f"{name}.h5", args_run, Protocol(scene).total, particles(scene)))
+    jobs, skipped = plan(jobs, args.budget, log)
     run_jobs(jobs, args.jobs, log, desc="study runs")
     results = {j.name: bridge.analyze(j.path) for j in jobs}
     rows = measure(results, {j.name: cost(j.path) for j in jobs})
-    (out / "study.json").write_text(json.dumps(rows, indent=2, default=float))
-    (out / "study.md").write_text(table(rows))
+    report = table(rows)
+    if skipped:
+        report += f"\nLeft out by --budget {args.budget:g}: {', '.join(skipped)}\n"
+    scan = None
+    if not args.no_scan:
+        scan_path = out / "stability.json"
+        if scan_path.exists():
+            scan = json.loads(scan_path.read_text())
+        else:
+            scan = stability_scan(scenes.load_text(args.scene), walls, log=log)
+            scan_path.write_text(json.dumps(scan, indent=2))
+        report += ("\nWhere the time step breaks: the reference bridge at rest for "
+                   f"{SCAN_TIME:g} time units per dt\n\n" + stability_table(scan))
+    (out / "study.json").write_text(json.dumps({"runs": rows, "stability": scan, "skipped": skipped},
+                                               indent=2, default=float))
+    (out / "study.md").write_text(report)
     pareto(rows, out / "pareto.png")
-    print(table(rows))
+    print(report)
     log(f"wrote {out / 'study.md'}, {out / 'study.json'} and {out / 'pareto.png'}")
     return 0
 
@@ -233,6 +361,10 @@ def add_parser(sub):
     s.add_argument("--scene", default=str(DEFAULT_SCENE), help="reference scene (default: inputs/study/reference.toml)")
     s.add_argument("--only", nargs="+", metavar="RUN", help=f"only these runs (and the reference): {', '.join(VARIANTS)}")
     s.add_argument("--jobs", type=int, default=2, help="runs at a time (one thread each)")
+    s.add_argument("--budget", type=float, default=None, metavar="CPU_S",
+                   help="run only the runs that fit in this many CPU seconds (the reference always; "
+                        "costs predicted from the runs finished so far)")
+    s.add_argument("--no-scan", action="store_true", help="skip the scan of where the time step breaks")
     s.add_argument("--quiet", action="store_true")
     s.set_defaults(func=main)
     return s

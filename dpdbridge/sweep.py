@@ -24,6 +24,7 @@ class Job:
     path: Path
     args: list          # after `dpdbridge run`: the scene and its --set options
     steps: int          # total steps of the finished run
+    particles: int = 0  # about how many particles (for cost planning)
 
 
 def logger(quiet):

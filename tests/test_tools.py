@@ -94,7 +94,7 @@ def _fake_result(level, err):
             "rel_err_at_umax": -level - 1.0, "rel_err_at_umax_err": err, "u1_measured": None,
             "u2_measured": 2.0, "u1_model": 1.0, "u2_model": 2.0, "surface_tension": 7.5, "length_normal": 4.0,
             "F_err": [30 * err] * n, "F_conservative_err": [20 * err] * n, "F_top_err": [40 * err] * n,
-            "F_top_conservative_err": [28 * err] * n}
+            "F_top_conservative_err": [28 * err] * n, "R3_plateau": level, "R3_plateau_err": err / np.sqrt(2)}
 
 
 def test_the_study_measures_errors_against_its_reference_and_plots(tmp_path):
@@ -111,3 +111,35 @@ def test_the_study_measures_errors_against_its_reference_and_plots(tmp_path):
     assert "| sampling_1000 |" in text and "-0.300 +- " in text
     study.pareto(rows, tmp_path / "p.png")
     assert (tmp_path / "p.png").stat().st_size > 10000
+
+
+def test_the_study_reports_the_hysteresis_of_a_return_sweep():
+    ret = {"hysteresis": [0.1, 0.3], "hysteresis_err": [0.1, 0.1], "hysteresis_max": 0.3,
+           "hysteresis_chi2": 10.0, "hysteresis_n": 2}
+    results = {"reference": _fake_result(-1.2, 0.1), "return": dict(_fake_result(-1.2, 0.1), **{"return": ret})}
+    costs = {k: {"cpu_s": 100.0, "wall_s": 100.0} for k in results}
+    rows = study.measure(results, costs)
+    assert rows[1]["hysteresis_mean"] == pytest.approx([0.2, np.hypot(0.1, 0.1) / 2])
+    assert "return minus outbound F/(gamma W) at the same u, mean over 2 u: +0.200 +- 0.071" in study.table(rows)
+
+
+def test_the_budget_keeps_the_reference_and_drops_what_does_not_fit(tmp_path):
+    from dpdbridge.sweep import Job
+
+    jobs = [Job("reference", tmp_path / "r.h5", [], 1000, 1000), Job("a", tmp_path / "a.h5", [], 1000, 100),
+            Job("b", tmp_path / "b.h5", [], 1000, 1000)]
+    kept, skipped = study.plan(jobs, budget=1.0, log=lambda m: None)   # less than the reference alone
+    assert [j.name for j in kept] == ["reference"] and len(skipped) == 2
+    budget = (1000 * 1000 + 1000 * 100) * study.DEFAULT_RATE * 1.01   # the reference and a, not b
+    kept, skipped = study.plan(jobs, budget, log=lambda m: None)
+    assert [j.name for j in kept] == ["reference", "a"] and skipped[0].startswith("b (")
+    kept, skipped = study.plan(jobs, None, log=lambda m: None)
+    assert len(kept) == 3 and not skipped
+
+
+def test_the_stability_scan_finds_where_the_time_step_breaks():
+    rows = study.stability_scan(BRIDGE, [], dts=(0.02, 0.08), time_units=8.0, log=lambda m: None)
+    ok, broken = rows
+    assert ok["outcome"] == "stable" and abs(ok["T"] - 1.0) < 0.1
+    assert broken["outcome"].startswith("step ") and broken["steps"] < 50
+    assert "| 0.08 |" in study.stability_table(rows)

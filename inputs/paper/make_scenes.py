@@ -6,9 +6,11 @@ along y, W = 4 r_c), topographic confinement, and one square-pad scene.
 Resolution: h = 4 r_c.  The liquid-vapour interface of the default liquid is about
 1 r_c wide, so h = 4 r_c is the smallest gap whose meniscus is mostly liquid rather than
 interface (h = 2 r_c is refused); the cost grows as L h W ~ h^2 / AR, so doubling h
-costs 4x.  Lengths: L = h / AR = 160, 80, 40 r_c.  The shear runs in steps of h/16 to
-1.2 u_max (eq. 12; for theta = 0, where eq. 12 diverges, u_max = L/10, the fallback of
-analysis.model).  Pairs with an angle outside the shipped calibration (45-129 deg) are
+costs 4x.  Lengths: L = h / AR = 160, 80, 40 r_c.  The shear runs to 1.2 u_max (eq. 12;
+for theta = 0, where eq. 12 diverges, u_max = L/10, the fallback of analysis.model) in
+about 20 steps: du = h/16 at AR 1/10, h/8 at 1/20 and h/4 at 1/40 (a multiple of h/16),
+so that the cost of a row grows with its particles, not also with its number of u-steps;
+u1 and u2 (1.9 and 3.4 r_c for 65-50) are then resolved to du.  Pairs with an angle outside the shipped calibration (45-129 deg) are
 written too: `dpdbridge check` says which range they need.
 """
 
@@ -69,7 +71,7 @@ def scene(tb, tt, ar_name, ar, pad="strip"):
     L = H / ar
     umax = float(model.u_max(L, H, math.radians(tb), math.radians(tt)))
     u_end = round(1.2 * umax, 2)
-    du = H / 16
+    du = H / 16 * max(1, round(u_end / 20 / (H / 16)))
     margin = 2 * RLIST + 0.5 * H
     Lx = math.ceil(L + u_end + 2 * margin + 1)
     Ly = W if pad == "strip" else math.ceil(L + 2 * margin + 1)
