@@ -52,6 +52,10 @@ VARIANTS = {
                                     "shear.du=0.75", "shear.u_end=6.0"]),
     "h_8": ("resolution h/r_c", 8, ["geometry.h=8.0", "geometry.L=64.0", "box.size=[86.0, 4.0, 16.0]",
                                     "shear.du=1.0", "shear.u_end=8.0"]),
+    # the density kernel: LAMMPS' Lucy weight makes another liquid (denser, rho_l = 6.71,
+    # gamma = 9.1), so its walls come from its own calibration (inputs/calibration/lucy.toml)
+    "lucy": ("density kernel", "lucy", ["fluid.density_kernel='lucy'", "geometry.density=6.71",
+                                        "wetting.calibration='lucy'"]),
 }
 
 # the time steps of the stability scan (where the integration breaks), and the physical
@@ -277,6 +281,15 @@ def pareto(rows, path):
     plt.close(fig)
 
 
+def _walls(scene):
+    """--set options giving a parsed bridge scene's walls as A_sw values."""
+    A = scene["fluid"]["solid_A"]
+    walls = [f"wetting.A_sw_{k}={A[k]!r}" for k in ("bottom", "top")]
+    if "bottom_of" in A:
+        walls.append(f"wetting.A_sw_of={A['bottom_of']!r}")
+    return walls
+
+
 def plan(jobs, budget, log):
     """The jobs that fit in `budget` CPU seconds, in the order given (the reference first):
     each job's cost is predicted from its particle-steps at the CPU seconds per
@@ -312,16 +325,18 @@ def main(args):
         raise scenes.SceneError(f"--budget: must be > 0 CPU seconds (got {args.budget:g})")
     # every run gets the wettability of the reference scene as A_sw, resolved here once: a
     # calibration table changed while the study runs must not give its runs different walls
-    ref = scenes.parse(scenes.load_text(args.scene), origin=str(args.scene))
-    walls = [f"wetting.A_sw_{k}={a!r}" for k, a in (("bottom", ref["fluid"]["solid_A"]["bottom"]),
-                                                     ("top", ref["fluid"]["solid_A"]["top"]))]
-    if "bottom_of" in ref["fluid"]["solid_A"]:
-        walls.append(f"wetting.A_sw_of={ref['fluid']['solid_A']['bottom_of']!r}")
+    # (a run of another liquid names its own calibration, and its walls are resolved from it)
+    walls = _walls(scenes.parse(scenes.load_text(args.scene), origin=str(args.scene)))
     jobs = []
     for name in names:
         if name not in VARIANTS:
             raise scenes.SceneError(f"--only {name}: not a study run; known: {', '.join(VARIANTS)}")
-        overrides = VARIANTS[name][2] + walls
+        own = VARIANTS[name][2]
+        if any(o.startswith("wetting.calibration=") for o in own):
+            overrides = own + _walls(scenes.parse(scenes.load_text(args.scene), origin=str(args.scene),
+                                                  overrides=own))
+        else:
+            overrides = own + walls
         text = _scene_for(args.scene, overrides)
         variant = out / f"{name}.toml"
         variant.write_text(text)
