@@ -105,7 +105,7 @@ def measure(results, costs):
         p, pe = _plateau(r)
         fu, fue = _val(r.get("F_over_gammaL_at_umax")), _val(r.get("F_over_gammaL_at_umax_err"))
         rfu, rfue = _val(ref.get("F_over_gammaL_at_umax")), _val(ref.get("F_over_gammaL_at_umax_err"))
-        nu = max(1, len(r["u"]))
+        nu = max(1, len(r["u"]) + len((r.get("return") or {}).get("u", [])))   # u-steps run, both ways
         rows.append({
             "name": name, "knob": knob, "value": value,
             "cpu_s": costs[name]["cpu_s"], "wall_s": costs[name]["wall_s"],
@@ -113,7 +113,8 @@ def measure(results, costs):
             "plateau": p, "plateau_err": pe,
             "plateau_error_vs_reference": p - ref_p if name != "reference" else 0.0,
             "plateau_error_vs_reference_err": math.hypot(pe, ref_pe) if name != "reference" else pe,
-            "plateau_model": float(r["F_model_at_umax"]) if r.get("F_model_at_umax") is not None else float("nan"),
+            "plateau_model": _val(r.get("R3_plateau_model")),
+            "plateau_error_vs_model": p - _val(r.get("R3_plateau_model")),
             "F_at_umax": fu, "F_at_umax_err": fue,
             "F_at_umax_error_vs_reference": fu - rfu if name != "reference" else 0.0,
             "F_at_umax_error_vs_reference_err": math.hypot(fue, rfue),
@@ -211,19 +212,24 @@ def _fmt(x, e=None, p=3):
 
 def table(rows):
     lines = ["| run | knob | value | CPU-s | wall-s | CPU-s per u | R3 plateau F/(gamma W) | error vs reference | "
-             "F at u_max, error vs reference | rel. error vs model at u_max | u1 | u2 |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "minus model | F at u_max, error vs reference | rel. error vs model at u_max | u1 | u2 |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         lines.append(f"| {r['name']} | {r['knob']} | {r['value']} | {r['cpu_s']:.0f} | {r['wall_s']:.0f} | "
                      f"{r['cpu_s_per_u']:.1f} | {_fmt(r['plateau'], r['plateau_err'])} | "
                      f"{_fmt(r['plateau_error_vs_reference'], r['plateau_error_vs_reference_err'])} | "
+                     f"{_fmt(r['plateau_error_vs_model'])} | "
                      f"{_fmt(r['F_at_umax_error_vs_reference'], r['F_at_umax_error_vs_reference_err'])} | "
                      f"{_fmt(100 * r['rel_err_at_umax_vs_model'], 100 * r['rel_err_at_umax_vs_model_err'], 1)} % | "
                      f"{_fmt(r['u1'], p=2)} | {_fmt(r['u2'], p=2)} |")
     m = rows[0]
     lines.append("")
-    lines.append(f"model: u1 = {m['u1_model']:.2f}, u2 = {m['u2_model']:.2f}, R3 plateau "
+    lines.append(f"model (reference's angles): u1 = {m['u1_model']:.2f}, u2 = {m['u2_model']:.2f}, R3 plateau "
                  f"-(cos theta_t + cos theta_b) = {m['plateau_model']:.3f}")
+    for r in rows:
+        if abs(r["plateau_model"] - m["plateau_model"]) > 1e-9 or r["u2_model"] != m["u2_model"]:
+            lines.append(f"model for {r['name']} (its own calibrated angles, u in its own r_c): u1 = {r['u1_model']:.2f}, "
+                         f"u2 = {r['u2_model']:.2f}, R3 plateau {r['plateau_model']:.3f}")
     for r in rows:
         if r["hysteresis_mean"] is not None:
             m, e = r["hysteresis_mean"]
@@ -245,23 +251,27 @@ def table(rows):
 
 def pareto(rows, path):
     """Two panels against CPU seconds: the statistical error of F/(gamma W) per u (what
-    sampling buys), and the R3 plateau's difference from the reference (what the other
-    knobs cost in bias, with its error bar)."""
+    sampling buys), and the R3 plateau's difference from the model with each run's own
+    calibrated angles (with its error bar; the grey band is the reference's): a knob that
+    biases the force moves its point off the band."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(11.0, 4.4), constrained_layout=True)
+    ref = next(r for r in rows if r["name"] == "reference")
+    d0, e0 = ref["plateau_error_vs_model"], ref["plateau_err"]
+    if np.isfinite(d0):
+        a2.axhspan(d0 - e0, d0 + e0, color="0.85", lw=0, label="reference +- 1 s.e.")
     for r in rows:
         se = r["estimators"].get("antisymmetric")
         a1.plot(r["cpu_s"], se, "o")
         a1.annotate(r["name"], (r["cpu_s"], se), textcoords="offset points", xytext=(4, 3), fontsize=7)
-        if r["name"] != "reference":
-            d = r["plateau_error_vs_reference"]
-            a2.errorbar(r["cpu_s"], d, yerr=r["plateau_error_vs_reference_err"], fmt="o", capsize=3)
+        d = r["plateau_error_vs_model"]
+        if np.isfinite(d):
+            a2.errorbar(r["cpu_s"], d, yerr=r["plateau_err"], fmt="o", capsize=3)
             a2.annotate(r["name"], (r["cpu_s"], d), textcoords="offset points", xytext=(4, 3), fontsize=7)
     c = np.array([r["cpu_s"] for r in rows])
-    ref = next(r for r in rows if r["name"] == "reference")
     x = np.geomspace(c.min() * 0.8, c.max() * 1.2, 50)
     a1.plot(x, ref["estimators"]["antisymmetric"] * np.sqrt(ref["cpu_s"] / x), ls="--", color="0.5", lw=1,
             label="error ~ CPU$^{-1/2}$ through the reference")
@@ -274,7 +284,8 @@ def pareto(rows, path):
     a2.axhline(0, color="0.5", lw=1)
     a2.set_xscale("log")
     a2.set_xlabel("CPU seconds of the run")
-    a2.set_ylabel("R3 plateau minus reference, F/(gamma W)")
+    a2.set_ylabel("R3 plateau minus model -(cos θt + cos θb), F/(γW)")
+    a2.legend(fontsize=8)
     a2.grid(alpha=0.3)
     fig.suptitle("What accuracy costs (2-core machine, one thread per run)", fontsize=10)
     fig.savefig(path, dpi=130)
