@@ -123,12 +123,29 @@ def measure(results, costs):
             "u1": _val(r.get("u1_measured")), "u2": _val(r.get("u2_measured")),
             "u1_model": _val(r.get("u1_model")), "u2_model": _val(r.get("u2_model")),
             "estimators": _estimators(r),
+            "lines_vs_reference": _lines_vs(r, ref),
             "hysteresis_max": _val((r.get("return") or {}).get("hysteresis_max")),
             "hysteresis_chi2": _val((r.get("return") or {}).get("hysteresis_chi2")),
             "hysteresis_n": (r.get("return") or {}).get("hysteresis_n", 0),
             "hysteresis_mean": _hysteresis_mean(r.get("return")),
         })
     return rows
+
+
+def _lines_vs(r, ref):
+    """RMS difference (r_c) of the four contact lines from the reference's, over the u both
+    runs have (None when their u-steps differ, e.g. another resolution): how much the
+    lines' positions depend on the knob, e.g. on the time given to each u."""
+    if len(r["u"]) != len(ref["u"]) or not np.allclose(r["u"], ref["u"], atol=1e-6):
+        return None
+    d = []
+    for k in r["contact_lines"]:
+        a = np.array([np.nan if x is None else x for x in r["contact_lines"][k]], dtype=float)
+        b = np.array([np.nan if x is None else x for x in ref["contact_lines"][k]], dtype=float)
+        d.append(a - b)
+    d = np.concatenate(d)
+    d = d[np.isfinite(d)]
+    return float(np.sqrt(np.mean(d * d))) if d.size else None
 
 
 def _hysteresis_mean(ret):
@@ -212,8 +229,9 @@ def _fmt(x, e=None, p=3):
 
 def table(rows):
     lines = ["| run | knob | value | CPU-s | wall-s | CPU-s per u | R3 plateau F/(gamma W) | error vs reference | "
-             "minus model | F at u_max, error vs reference | rel. error vs model at u_max | u1 | u2 |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "minus model | F at u_max, error vs reference | rel. error vs model at u_max | u1 | u2 | "
+             "contact lines vs reference (RMS, r_c) |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         lines.append(f"| {r['name']} | {r['knob']} | {r['value']} | {r['cpu_s']:.0f} | {r['wall_s']:.0f} | "
                      f"{r['cpu_s_per_u']:.1f} | {_fmt(r['plateau'], r['plateau_err'])} | "
@@ -221,7 +239,8 @@ def table(rows):
                      f"{_fmt(r['plateau_error_vs_model'])} | "
                      f"{_fmt(r['F_at_umax_error_vs_reference'], r['F_at_umax_error_vs_reference_err'])} | "
                      f"{_fmt(100 * r['rel_err_at_umax_vs_model'], 100 * r['rel_err_at_umax_vs_model_err'], 1)} % | "
-                     f"{_fmt(r['u1'], p=2)} | {_fmt(r['u2'], p=2)} |")
+                     f"{_fmt(r['u1'], p=2)} | {_fmt(r['u2'], p=2)} | "
+                     f"{_fmt(_val(r['lines_vs_reference']), p=2)} |")
     m = rows[0]
     lines.append("")
     lines.append(f"model (reference's angles): u1 = {m['u1_model']:.2f}, u2 = {m['u2_model']:.2f}, R3 plateau "
@@ -285,7 +304,8 @@ def pareto(rows, path):
     a2.set_xscale("log")
     a2.set_xlabel("CPU seconds of the run")
     a2.set_ylabel("R3 plateau minus model -(cos θt + cos θb), F/(γW)")
-    a2.legend(fontsize=8)
+    if np.isfinite(d0):
+        a2.legend(fontsize=8)
     a2.grid(alpha=0.3)
     fig.suptitle("What accuracy costs (2-core machine, one thread per run)", fontsize=10)
     fig.savefig(path, dpi=130)

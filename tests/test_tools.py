@@ -94,7 +94,8 @@ def _fake_result(level, err):
             "rel_err_at_umax": -level - 1.0, "rel_err_at_umax_err": err, "u1_measured": None,
             "u2_measured": 2.0, "u1_model": 1.0, "u2_model": 2.0, "surface_tension": 7.5, "length_normal": 4.0,
             "F_err": [30 * err] * n, "F_conservative_err": [20 * err] * n, "F_top_err": [40 * err] * n,
-            "F_top_conservative_err": [28 * err] * n, "R3_plateau": level, "R3_plateau_err": err / np.sqrt(2)}
+            "F_top_conservative_err": [28 * err] * n, "R3_plateau": level, "R3_plateau_err": err / np.sqrt(2),
+            "contact_lines": {"bottom_rear": [-5.0, -5.0, -4.0 - level, -3.0]}}
 
 
 def test_the_study_measures_errors_against_its_reference_and_plots(tmp_path):
@@ -107,6 +108,8 @@ def test_the_study_measures_errors_against_its_reference_and_plots(tmp_path):
     assert cheap["plateau_error_vs_reference_err"] == pytest.approx(np.hypot(0.4 / np.sqrt(2), 0.1 / np.sqrt(2)))
     assert cheap["cpu_s_per_u"] == pytest.approx(25.0)
     assert cheap["estimators"]["antisymmetric"] == pytest.approx(30 * 0.4 / 30.0)
+    assert cheap["lines_vs_reference"] == pytest.approx(0.3 / 2)      # one of four u differs by 0.3
+    assert ref["lines_vs_reference"] == 0.0
     text = study.table(rows)
     assert "| sampling_1000 |" in text and "-0.300 +- " in text
     study.pareto(rows, tmp_path / "p.png")
