@@ -406,6 +406,12 @@ def _analyze_arrays(path, bridge, steps, u_all, data, n_completed, discard):
         return _json_list([r.get(key, np.nan) for r in rows])
 
     plateau, plateau_err = r3_plateau(Fg, Fg_err, regime_model)
+    # agreement with the model regime by regime: chi2 of (F - model)/error and the count
+    chi2 = {}
+    for reg in ("R1", "R2", "R3"):
+        k = np.array([m == reg for m in regime_model], dtype=bool) & np.isfinite(Fg) & (Fg_err > 0)
+        if k.any():
+            chi2[reg] = [_json_float(np.sum(((Fg - F_model)[k] / Fg_err[k]) ** 2)), int(k.sum())]
     ret = None
     if back:
         # hysteresis: the return branch minus the outbound branch at the same u (matched
@@ -471,6 +477,7 @@ def _analyze_arrays(path, bridge, steps, u_all, data, n_completed, discard):
         "rel_err_at_umax_err": None if rel_err is None else _json_float(rel_err),
         "R3_plateau": _json_float(plateau), "R3_plateau_err": _json_float(plateau_err),
         "R3_plateau_model": _json_float(-(math.cos(tb) + math.cos(tt))),
+        "chi2_by_regime": chi2,
         "return": ret,
         "notes": notes,
     }

@@ -33,13 +33,15 @@ block-averaged force and the surface tension's error; '-' when the run did not r
 u_max), and the measured against the model's u1 = h cot theta_max and
 u2 = h cot theta_min (measured: where each pad's wet length starts to fall), the mean
 F/(gamma L) over the u-steps the model puts in R3 against -(cos theta_t + cos theta_b),
-and the paper's own Table I error (analytic model against Surface Evolver, in absolute
-value) for the same pair and AR."""
+the paper's own Table I error (analytic model against Surface Evolver, in absolute
+value) for the same pair and AR, and chi2/n of the measured force against the model over
+the u-steps of each regime (about 1 where the model holds)."""
 
 EPILOG = "example:  dpdbridge compare runs/65-50.h5 runs/60-60.h5 --out table1.md"
 
 COLUMNS = ("run", "pad", "θb-θt [deg]", "AR = h/L", "rel. error at u_max [%]", "paper's SE error [%]",
-           "u1 measured", "u1 model", "u2 measured", "u2 model", "R3 plateau F/(γW)", "-(cos θt + cos θb)")
+           "u1 measured", "u1 model", "u2 measured", "u2 model", "R3 plateau F/(γW)", "-(cos θt + cos θb)",
+           "χ²/n by model regime R1 · R2 · R3")
 
 # The seed paper's Table I: |relative error| of the analytic F(u_max) against its Surface
 # Evolver runs, in %, by theta_b-theta_t and AR = h/L (h0 = 25, 50, 100 um for L = 1 mm).
@@ -118,13 +120,18 @@ def table_row(result: dict) -> dict:
         "u1_measured": r["u1_measured"], "u1_model": r["u1_model"],
         "u2_measured": r["u2_measured"], "u2_model": r["u2_model"],
         "R3_plateau": r.get("R3_plateau"), "R3_plateau_err": r.get("R3_plateau_err"),
-        "R3_plateau_model": r.get("R3_plateau_model"),
+        "R3_plateau_model": r.get("R3_plateau_model"), "chi2_by_regime": r.get("chi2_by_regime") or {},
         "paper_SE_error_percent": paper_error(f"{r['theta_bottom']:g}-{r['theta_top']:g}", r["h"] / r["L"]),
     }
 
 
 def _cell(x, fmt="{:.3g}"):
     return "-" if x is None else fmt.format(x)
+
+
+def _chi2_cell(chi2: dict) -> str:
+    """'8.4/8 · 5.8/6 · 11.3/8': chi2 against the model over the u-steps of each regime."""
+    return " · ".join(f"{chi2[k][0]:.1f}/{chi2[k][1]}" if k in chi2 else "-" for k in ("R1", "R2", "R3"))
 
 
 def markdown_table(rows: list[dict]) -> str:
@@ -138,7 +145,7 @@ def markdown_table(rows: list[dict]) -> str:
                      _cell(row.get("paper_SE_error_percent"), "{:.1f}"),
                      _cell(row["u1_measured"]), _cell(row["u1_model"]),
                      _cell(row["u2_measured"]), _cell(row["u2_model"]), plat,
-                     _cell(row.get("R3_plateau_model"), "{:.3f}")))
+                     _cell(row.get("R3_plateau_model"), "{:.3f}"), _chi2_cell(row.get("chi2_by_regime") or {})))
     widths = [max(len(c), *(len(b[i]) for b in body)) for i, c in enumerate(COLUMNS)]
     line = (lambda cells: "| " + " | ".join(c.ljust(w) for c, w in zip(cells, widths)) + " |")
     out = [line(COLUMNS), "|" + "|".join("-" * (w + 2) for w in widths) + "|"]

@@ -365,3 +365,11 @@ def test_return_branch_is_kept_out_of_the_model_comparison_and_gives_the_hystere
 def test_r3_plateau_is_the_model_constant_for_an_unbiased_run(result):
     assert result["R3_plateau_model"] == pytest.approx(-(math.cos(math.radians(65)) + math.cos(math.radians(50))))
     assert abs(result["R3_plateau"] - result["R3_plateau_model"]) < 4 * result["R3_plateau_err"]
+
+
+def test_chi2_by_regime_is_about_n_where_the_model_holds(result):
+    chi2 = result["chi2_by_regime"]
+    assert set(chi2) == {"R1", "R2", "R3"}
+    assert sum(n for _, n in chi2.values()) == len(result["u"])
+    for c, n in chi2.values():
+        assert c < n + 5 * math.sqrt(2 * n) + 5
