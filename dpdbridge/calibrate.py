@@ -21,7 +21,7 @@ from .sweep import cost, logger, steps_done
 DEFAULT_A_SW = (-80.0, -70.0, -60.0, -52.0, -46.0, -40.0, -34.0, -28.0, -24.0, -20.0)
 
 
-def run_sweep(scene_path, overrides, a_values, workdir, jobs, steps, log):
+def run_sweep(scene_path, overrides, a_values, workdir, jobs, steps, log, quiet=False):
     """Run (or resume) one droplet run per A_sw; returns their output paths."""
     from .sweep import Job, run_jobs
 
@@ -29,7 +29,7 @@ def run_sweep(scene_path, overrides, a_values, workdir, jobs, steps, log):
     for a in a_values:
         args = [str(scene_path)] + [x for o in overrides for x in ("--set", o)] + ["--set", f"wetting.A_sw={a!r}"]
         todo.append(Job(f"A_sw = {a:g}", workdir / f"A_sw_{a:+.2f}.h5", args, steps))
-    run_jobs(todo, jobs, log, desc="droplet runs")
+    run_jobs(todo, jobs, log, desc="droplet runs", quiet=quiet)
     return [j.path for j in todo]
 
 
@@ -120,7 +120,7 @@ def main(args):
         raise scenes.SceneError(f"--out {out}: the folder {out.parent} does not exist")
     workdir = Path(args.workdir) if args.workdir else out.with_suffix("").with_name(out.stem + "_runs")
     t0 = time.time()
-    paths = run_sweep(scene_path, overrides, a_values, workdir, args.jobs, steps, log)
+    paths = run_sweep(scene_path, overrides, a_values, workdir, args.jobs, steps, log, quiet=args.quiet)
     wall = time.time() - t0
     results = [droplet.analyze(p, discard=scene["run"]["equilibration"]) for p in paths]
     for extra_run in args.include or []:

@@ -246,8 +246,8 @@ def table(rows):
     lines.append(f"model (reference's angles): u1 = {m['u1_model']:.2f}, u2 = {m['u2_model']:.2f}, R3 plateau "
                  f"-(cos theta_t + cos theta_b) = {m['plateau_model']:.3f}")
     for r in rows:
-        if abs(r["plateau_model"] - m["plateau_model"]) > 1e-9 or r["u2_model"] != m["u2_model"]:
-            lines.append(f"model for {r['name']} (its own calibrated angles, u in its own r_c): u1 = {r['u1_model']:.2f}, "
+        if abs(r["plateau_model"] - m["plateau_model"]) > 5e-3 or abs(r["u1_model"] - m["u1_model"]) > 1e-2:
+            lines.append(f"model for {r['name']} (its own h and calibrated angles): u1 = {r['u1_model']:.2f}, "
                          f"u2 = {r['u2_model']:.2f}, R3 plateau {r['plateau_model']:.3f}")
     for r in rows:
         if r["hysteresis_mean"] is not None:
@@ -375,7 +375,7 @@ def main(args):
         args_run = [str(variant)] + [x for o in overrides for x in ("--set", o)]
         jobs.append(Job(name, out / f"{name}.h5", args_run, Protocol(scene).total, particles(scene)))
     jobs, skipped = plan(jobs, args.budget, log)
-    run_jobs(jobs, args.jobs, log, desc="study runs")
+    run_jobs(jobs, args.jobs, log, desc="study runs", quiet=args.quiet)
     results = {j.name: bridge.analyze(j.path) for j in jobs}
     rows = measure(results, {j.name: cost(j.path) for j in jobs})
     report = table(rows)

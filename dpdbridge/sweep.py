@@ -53,8 +53,9 @@ def _add_cost(path, cpu, wall):
     Path(f"{path}.cost.json").write_text(json.dumps(c))
 
 
-def run_jobs(jobs, parallel, log, desc="runs"):
-    """Run or resume every job, `parallel` at a time; raises RuntimeError naming the failures."""
+def run_jobs(jobs, parallel, log, desc="runs", quiet=False):
+    """Run or resume every job, `parallel` at a time, with a progress bar unless `quiet`;
+    raises RuntimeError naming the failures."""
     from tqdm import tqdm
 
     exe = [sys.executable, "-m", "dpdbridge"]
@@ -69,7 +70,7 @@ def run_jobs(jobs, parallel, log, desc="runs"):
             cmd = exe + ["run"] + list(j.args) + ["-o", str(j.path), "--steps", str(j.steps)]
         todo.append((j, cmd + ["--threads", "1", "--quiet"]))
     bar = tqdm(total=sum(j.steps for j in jobs), initial=sum(steps_done(j.path) for j in jobs), unit="step",
-               desc=f"{len(jobs)} {desc}", file=sys.stderr, dynamic_ncols=True)
+               desc=f"{len(jobs)} {desc}", file=sys.stderr, dynamic_ncols=True, disable=quiet)
     env = dict(os.environ, NUMBA_NUM_THREADS="1")
     running, failed = {}, []
     try:
