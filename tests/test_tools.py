@@ -146,3 +146,19 @@ def test_the_stability_scan_finds_where_the_time_step_breaks():
     assert ok["outcome"] == "stable" and abs(ok["T"] - 1.0) < 0.1
     assert broken["outcome"].startswith("step ") and broken["steps"] < 50
     assert "| 0.08 |" in study.stability_table(rows)
+
+
+def test_every_study_run_is_a_valid_scene_with_the_shipped_tables():
+    """Each variant of the study parses (box sizes, preset keys, the Lucy run's own table)."""
+    from dpdbridge.shear import Protocol
+
+    ref = scenes.parse(scenes.load_text(study.DEFAULT_SCENE))
+    walls = study._walls(ref)
+    for name, (_, _, own) in study.VARIANTS.items():
+        if any(o.startswith("wetting.calibration=") for o in own):
+            w = study._walls(scenes.parse(scenes.load_text(study.DEFAULT_SCENE), overrides=own))
+            assert w != walls, name                  # another liquid: other walls
+        else:
+            w = walls
+        sc = scenes.parse(study._scene_for(study.DEFAULT_SCENE, own), overrides=own + w)
+        assert Protocol(sc).total > 0 and study.particles(sc) > 1000, name
