@@ -375,10 +375,19 @@ def main(args):
         args_run = [str(variant)] + [x for o in overrides for x in ("--set", o)]
         jobs.append(Job(name, out / f"{name}.h5", args_run, Protocol(scene).total, particles(scene)))
     jobs, skipped = plan(jobs, args.budget, log)
-    run_jobs(jobs, args.jobs, log, desc="study runs", quiet=args.quiet)
-    results = {j.name: bridge.analyze(j.path) for j in jobs}
-    rows = measure(results, {j.name: cost(j.path) for j in jobs})
+    # a run the engine stops (a time step too large, say) is a result of the study, not a
+    # failure of it: it is reported with the step and the message it stopped with
+    failed = run_jobs(jobs, args.jobs, log, desc="study runs", quiet=args.quiet, tolerate=True)
+    if "reference" in failed:
+        raise RuntimeError(f"the reference run stopped: {failed['reference']}")
+    done = [j for j in jobs if j.name not in failed]
+    results = {j.name: bridge.analyze(j.path) for j in done}
+    rows = measure(results, {j.name: cost(j.path) for j in done})
     report = table(rows)
+    if failed:
+        report += "\nRuns the engine stopped (kept up to their last checkpoint):\n\n" + "".join(
+            f"- {k} ({VARIANTS[k][0]} = {VARIANTS[k][1]}, {cost(out / f'{k}.h5')['cpu_s']:.0f} CPU-s): "
+            f"{v.removeprefix('dpdbridge: ')}\n" for k, v in failed.items())
     if skipped:
         report += f"\nLeft out by --budget {args.budget:g}: {', '.join(skipped)}\n"
     scan = None
@@ -391,7 +400,8 @@ def main(args):
             scan_path.write_text(json.dumps(scan, indent=2))
         report += ("\nWhere the time step breaks: the reference bridge at rest for "
                    f"{SCAN_TIME:g} time units per dt\n\n" + stability_table(scan))
-    (out / "study.json").write_text(json.dumps({"runs": rows, "stability": scan, "skipped": skipped},
+    (out / "study.json").write_text(json.dumps({"runs": rows, "stability": scan, "skipped": skipped,
+                                                "stopped": failed},
                                                indent=2, default=float))
     (out / "study.md").write_text(report)
     pareto(rows, out / "pareto.png")

@@ -53,9 +53,10 @@ def _add_cost(path, cpu, wall):
     Path(f"{path}.cost.json").write_text(json.dumps(c))
 
 
-def run_jobs(jobs, parallel, log, desc="runs", quiet=False):
-    """Run or resume every job, `parallel` at a time, with a progress bar unless `quiet`;
-    raises RuntimeError naming the failures."""
+def run_jobs(jobs, parallel, log, desc="runs", quiet=False, tolerate=False):
+    """Run or resume every job, `parallel` at a time, with a progress bar unless `quiet`.
+    A job whose run fails raises RuntimeError naming it, or with `tolerate` is returned in
+    {name: the run's last message} (its output keeps every step it finished)."""
     from tqdm import tqdm
 
     exe = [sys.executable, "-m", "dpdbridge"]
@@ -72,7 +73,7 @@ def run_jobs(jobs, parallel, log, desc="runs", quiet=False):
     bar = tqdm(total=sum(j.steps for j in jobs), initial=sum(steps_done(j.path) for j in jobs), unit="step",
                desc=f"{len(jobs)} {desc}", file=sys.stderr, dynamic_ncols=True, disable=quiet)
     env = dict(os.environ, NUMBA_NUM_THREADS="1")
-    running, failed = {}, []
+    running, failed = {}, {}
     try:
         while todo or running:
             while todo and len(running) < parallel:
@@ -89,12 +90,13 @@ def run_jobs(jobs, parallel, log, desc="runs", quiet=False):
                 _add_cost(j.path, usage.ru_utime + usage.ru_stime, time.time() - t0)
                 if os.waitstatus_to_exitcode(status) != 0:
                     lines = proc.stderr.read().strip().splitlines()
-                    failed.append(f"{j.name}: {lines[-1] if lines else 'failed'}")
+                    failed[j.name] = lines[-1] if lines else "failed"
             bar.n = sum(steps_done(j.path) for j in jobs)
             bar.refresh()
     finally:
         for j, proc, _ in running.values():
             proc.terminate()
         bar.close()
-    if failed:
-        raise RuntimeError("; ".join(failed))
+    if failed and not tolerate:
+        raise RuntimeError("; ".join(f"{k}: {v}" for k, v in failed.items()))
+    return failed
