@@ -428,11 +428,11 @@ def _analyze_arrays(path, bridge, steps, u_all, data, n_completed, discard):
             dF_err.append(math.hypot(e, Fg_err[j]) if ok else np.nan)
         dF, dF_err = np.array(dF), np.array(dF_err)
         fin = np.isfinite(dF)
-        chi2 = float(np.sum((dF[fin] / dF_err[fin]) ** 2)) if fin.any() else None
+        hyst_chi2 = float(np.sum((dF[fin] / dF_err[fin]) ** 2)) if fin.any() else None
         ret = {"u": _json_list(ub_), "F_over_gammaL": _json_list(Fb), "F_over_gammaL_err": _json_list(Fb_err),
                "hysteresis": _json_list(dF), "hysteresis_err": _json_list(dF_err),
                "hysteresis_max": _json_float(np.nanmax(np.abs(dF))) if fin.any() else None,
-               "hysteresis_chi2": chi2, "hysteresis_n": int(fin.sum()),
+               "hysteresis_chi2": hyst_chi2, "hysteresis_n": int(fin.sum()),
                "contact_lines": {k: _json_list([r["lines"][k] for r in back]) for k in CONTACT_LINES},
                "wet_length": {p: _json_list([r[f"wet_{p}"] for r in back]) for p in PADS}}
 

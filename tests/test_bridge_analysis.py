@@ -360,6 +360,7 @@ def test_return_branch_is_kept_out_of_the_model_comparison_and_gives_the_hystere
     else:
         assert ret["hysteresis_chi2"] > 10 * n
     assert "return branch" in bridge.format_summary(b)
+    assert b["chi2_by_regime"] == a["chi2_by_regime"]      # the outbound branch's, not the hysteresis chi2
 
 
 def test_r3_plateau_is_the_model_constant_for_an_unbiased_run(result):
