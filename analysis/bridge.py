@@ -428,10 +428,12 @@ def _analyze_arrays(path, bridge, steps, u_all, data, n_completed, discard):
             dF_err.append(math.hypot(e, Fg_err[j]) if ok else np.nan)
         dF, dF_err = np.array(dF), np.array(dF_err)
         fin = np.isfinite(dF)
+        hyst_mean, hyst_mean_err = _mean_of(dF, dF_err, fin)
         hyst_chi2 = float(np.sum((dF[fin] / dF_err[fin]) ** 2)) if fin.any() else None
         ret = {"u": _json_list(ub_), "F_over_gammaL": _json_list(Fb), "F_over_gammaL_err": _json_list(Fb_err),
                "hysteresis": _json_list(dF), "hysteresis_err": _json_list(dF_err),
                "hysteresis_max": _json_float(np.nanmax(np.abs(dF))) if fin.any() else None,
+               "hysteresis_mean": _json_float(hyst_mean), "hysteresis_mean_err": _json_float(hyst_mean_err),
                "hysteresis_chi2": hyst_chi2, "hysteresis_n": int(fin.sum()),
                "contact_lines": {k: _json_list([r["lines"][k] for r in back]) for k in CONTACT_LINES},
                "wet_length": {p: _json_list([r[f"wet_{p}"] for r in back]) for p in PADS}}
@@ -484,14 +486,18 @@ def _analyze_arrays(path, bridge, steps, u_all, data, n_completed, discard):
     return res
 
 
+def _mean_of(x, err, sel):
+    """The mean of the selected x and its error (independent errors); nan, nan if none."""
+    if not sel.any():
+        return float("nan"), float("nan")
+    return float(x[sel].mean()), float(np.sqrt(np.sum(err[sel] ** 2)) / sel.sum())
+
+
 def r3_plateau(Fg, Fg_err, regime_model):
     """The mean F/(gamma W) over the u-steps the model puts in R3 (where the model's force is
     the constant -(cos theta_t + cos theta_b)) and its error; nan, nan without such steps."""
     Fg, Fg_err = np.asarray(Fg, dtype=float), np.asarray(Fg_err, dtype=float)
-    sel = np.array([m == "R3" for m in regime_model], dtype=bool) & np.isfinite(Fg)
-    if not sel.any():
-        return float("nan"), float("nan")
-    return float(Fg[sel].mean()), float(np.sqrt(np.sum(Fg_err[sel] ** 2)) / sel.sum())
+    return _mean_of(Fg, Fg_err, np.array([m == "R3" for m in regime_model], dtype=bool) & np.isfinite(Fg))
 
 
 # ------------------------------------------------------------------------ summary

@@ -105,7 +105,8 @@ def measure(results, costs):
         p, pe = _plateau(r)
         fu, fue = _val(r.get("F_over_gammaL_at_umax")), _val(r.get("F_over_gammaL_at_umax_err"))
         rfu, rfue = _val(ref.get("F_over_gammaL_at_umax")), _val(ref.get("F_over_gammaL_at_umax_err"))
-        nu = max(1, len(r["u"]) + len((r.get("return") or {}).get("u", [])))   # u-steps run, both ways
+        ret = r.get("return") or {}
+        nu = max(1, len(r["u"]) + len(ret.get("u", [])))   # u-steps run, both ways
         rows.append({
             "name": name, "knob": knob, "value": value,
             "cpu_s": costs[name]["cpu_s"], "wall_s": costs[name]["wall_s"],
@@ -124,10 +125,11 @@ def measure(results, costs):
             "u1_model": _val(r.get("u1_model")), "u2_model": _val(r.get("u2_model")),
             "estimators": _estimators(r),
             "lines_vs_reference": _lines_vs(r, ref),
-            "hysteresis_max": _val((r.get("return") or {}).get("hysteresis_max")),
-            "hysteresis_chi2": _val((r.get("return") or {}).get("hysteresis_chi2")),
-            "hysteresis_n": (r.get("return") or {}).get("hysteresis_n", 0),
-            "hysteresis_mean": _hysteresis_mean(r.get("return")),
+            "hysteresis_max": _val(ret.get("hysteresis_max")),
+            "hysteresis_chi2": _val(ret.get("hysteresis_chi2")),
+            "hysteresis_n": ret.get("hysteresis_n", 0),
+            "hysteresis_mean": (None if ret.get("hysteresis_mean") is None
+                                else [ret["hysteresis_mean"], ret["hysteresis_mean_err"]]),
         })
     return rows
 
@@ -148,18 +150,6 @@ def _lines_vs(r, ref):
     return float(np.sqrt(np.mean(d * d))) if d.size else None
 
 
-def _hysteresis_mean(ret):
-    """(mean, error) of the return-minus-outbound F/(gamma W) over the matched u."""
-    if not ret:
-        return None
-    d = np.array([np.nan if x is None else x for x in ret["hysteresis"]], dtype=float)
-    e = np.array([np.nan if x is None else x for x in ret["hysteresis_err"]], dtype=float)
-    ok = np.isfinite(d) & np.isfinite(e)
-    if not ok.any():
-        return None
-    return [float(d[ok].mean()), float(np.sqrt(np.sum(e[ok] ** 2)) / ok.sum())]
-
-
 def particles(scene):
     """Particles of a bridge scene, about: the liquid L h W and two pads L W thick."""
     g = scene["geometry"]
@@ -175,8 +165,10 @@ def stability_scan(scene_text, walls, dts=SCAN_DT, time_units=SCAN_TIME, log=pri
     import time as _time
 
     from analysis.blocking import block_average
+    from .observables import Temperature
     from .simulation import RunError, Simulation
 
+    temperature = Temperature()
     rows = []
     for dt in dts:
         sc = scenes.parse(scene_text, overrides=[f"run.dt={dt}", "shear.mode='none'", "run.steps=1000000"] + walls)
@@ -188,9 +180,7 @@ def stability_scan(scene_text, walls, dts=SCAN_DT, time_units=SCAN_TIME, log=pri
             while sim.state.step < n:
                 sim.advance(10)
                 if sim.state.step > n // 2:
-                    v = sim.state.vel[:sim.n_fluid]
-                    v = v - v.mean(axis=0)
-                    T.append(float((v * v).sum() / (3 * v.shape[0] - 3)))
+                    T.append(temperature.sample(sim, None))
         except RunError as e:
             outcome = str(e).split(";")[0]
         b = block_average(np.array(T)) if len(T) > 16 else None
@@ -357,15 +347,15 @@ def main(args):
     # every run gets the wettability of the reference scene as A_sw, resolved here once: a
     # calibration table changed while the study runs must not give its runs different walls
     # (a run of another liquid names its own calibration, and its walls are resolved from it)
-    walls = _walls(scenes.parse(scenes.load_text(args.scene), origin=str(args.scene)))
+    ref_text = scenes.load_text(args.scene)
+    walls = _walls(scenes.parse(ref_text, origin=str(args.scene)))
     jobs = []
     for name in names:
         if name not in VARIANTS:
             raise scenes.SceneError(f"--only {name}: not a study run; known: {', '.join(VARIANTS)}")
         own = VARIANTS[name][2]
         if any(o.startswith("wetting.calibration=") for o in own):
-            overrides = own + _walls(scenes.parse(scenes.load_text(args.scene), origin=str(args.scene),
-                                                  overrides=own))
+            overrides = own + _walls(scenes.parse(ref_text, origin=str(args.scene), overrides=own))
         else:
             overrides = own + walls
         text = _scene_for(args.scene, overrides)
@@ -396,7 +386,7 @@ def main(args):
         if scan_path.exists():
             scan = json.loads(scan_path.read_text())
         else:
-            scan = stability_scan(scenes.load_text(args.scene), walls, log=log)
+            scan = stability_scan(ref_text, walls, log=log)
             scan_path.write_text(json.dumps(scan, indent=2))
         report += ("\nWhere the time step breaks: the reference bridge at rest for "
                    f"{SCAN_TIME:g} time units per dt\n\n" + stability_table(scan))

@@ -354,6 +354,8 @@ def test_return_branch_is_kept_out_of_the_model_comparison_and_gives_the_hystere
     assert ret["u"] == out[-2::-1].tolist() and ret["hysteresis_n"] == out.size - 1
     d, e = np.array(ret["hysteresis"]), np.array(ret["hysteresis_err"])
     assert abs(d.mean() - offset) < 4 * np.sqrt(np.sum(e ** 2)) / d.size
+    assert ret["hysteresis_mean"] == pytest.approx(d.mean())
+    assert ret["hysteresis_mean_err"] == pytest.approx(np.sqrt(np.sum(e ** 2)) / d.size)
     n = ret["hysteresis_n"]
     if offset == 0.0:
         assert ret["hysteresis_chi2"] < n + 4 * np.sqrt(2 * n)

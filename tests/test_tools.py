@@ -118,7 +118,8 @@ def test_the_study_measures_errors_against_its_reference_and_plots(tmp_path):
 
 def test_the_study_reports_the_hysteresis_of_a_return_sweep():
     ret = {"hysteresis": [0.1, 0.3], "hysteresis_err": [0.1, 0.1], "hysteresis_max": 0.3,
-           "hysteresis_chi2": 10.0, "hysteresis_n": 2}
+           "hysteresis_chi2": 10.0, "hysteresis_n": 2, "hysteresis_mean": 0.2,
+           "hysteresis_mean_err": np.hypot(0.1, 0.1) / 2}
     results = {"reference": _fake_result(-1.2, 0.1), "return": dict(_fake_result(-1.2, 0.1), **{"return": ret})}
     costs = {k: {"cpu_s": 100.0, "wall_s": 100.0} for k in results}
     rows = study.measure(results, costs)
