@@ -170,15 +170,15 @@ def _final(path):
     return frame, qs, forces
 
 
-def test_resume_mid_protocol_is_the_straight_run(tmp_path):
-    scene = scenes.parse(BRIDGE)
+def _assert_resume_is_the_straight_run(text, stop, tmp_path):
+    """Run the scene straight, and stopped at `stop` then resumed: the final frames, the
+    per-u summaries and the force series must be identical.  Returns the straight run."""
+    scene = scenes.parse(text)
     a, b = tmp_path / "a.h5", tmp_path / "b.h5"
     simulation.run(scene, a, quiet=True, log=lambda m: None)
     total = simulation.Simulation(scene).total_steps()
-    # stop inside stage 1's sampling window, then go on
-    stop = 700
-    assert 600 < stop < total
-    simulation.run(scenes.parse(BRIDGE, overrides=[("run", "steps", stop)]), b, quiet=True, log=lambda m: None)
+    assert 0 < stop < total
+    simulation.run(scenes.parse(text, overrides=[("run", "steps", stop)]), b, quiet=True, log=lambda m: None)
     simulation.run(scene, b, resume=True, quiet=True, log=lambda m: None)
     fa, qa, xa = _final(a)
     fb, qb, xb = _final(b)
@@ -188,6 +188,13 @@ def test_resume_mid_protocol_is_the_straight_run(tmp_path):
     for k in qa:
         assert np.array_equal(qa[k], qb[k]), k
     assert np.array_equal(xa, xb)
+    return a
+
+
+def test_resume_mid_protocol_is_the_straight_run(tmp_path):
+    stop = 700                                   # inside stage 1's sampling window
+    assert 600 < stop
+    _assert_resume_is_the_straight_run(BRIDGE, stop, tmp_path)
 
 
 def test_contact_lines_start_at_the_pad_edges_and_force_restores(tmp_path):
@@ -323,28 +330,14 @@ def test_return_sweep_goes_back_to_zero_and_resumes_exactly(tmp_path):
     every finished stage records its u, and a run stopped on the way back and resumed is
     the straight run bit for bit."""
     text = BRIDGE.replace("u_end = 2.0", "u_end = 2.0\nsweep = \"return\"")
-    scene = scenes.parse(text)
-    a, b = tmp_path / "a.h5", tmp_path / "b.h5"
-    simulation.run(scene, a, quiet=True, log=lambda m: None)
-    sim = simulation.Simulation(scene)
-    total = sim.total_steps()
-    stop = int(sim.protocol.end[3]) - 100          # inside the last-but-one stage (u = 1, back)
-    simulation.run(scenes.parse(text, overrides=[("run", "steps", stop)]), b, quiet=True, log=lambda m: None)
-    simulation.run(scene, b, resume=True, quiet=True, log=lambda m: None)
+    stop = int(simulation.Simulation(scenes.parse(text)).protocol.end[3]) - 100   # in the stage back at u = 1
+    a = _assert_resume_is_the_straight_run(text, stop, tmp_path)
     from dpdbridge import output
     with output.open_run(a) as h5:
         qs_u = h5["observables"]["qs_u"]["value"][:].ravel()
         u_last = h5["observables"]["u"]["value"][-1]
     assert np.allclose(qs_u, [0.0, 1.0, 2.0, 1.0, 0.0])
     assert float(np.ravel(u_last)[0]) == 0.0
-    fa, qa, xa = _final(a)
-    fb, qb, xb = _final(b)
-    assert fa[0] == fb[0] == total
-    for u, v in zip(fa[1:], fb[1:]):
-        assert np.array_equal(u, v)
-    for k in qa:
-        assert np.array_equal(qa[k], qb[k]), k
-    assert np.array_equal(xa, xb)
 
 
 def test_return_sweep_is_refused_for_a_ramp():
