@@ -5,9 +5,12 @@ step's sampling window, the force on both pads and the fluid density in the laye
 to each pad's wetted face (binned along x).  Per u-step (stage) this module computes
 
 * the lateral force, block-averaged (Flyvbjerg-Petersen, :mod:`analysis.blocking`), with
-  four estimators: the antisymmetric ``F = (F_top - F_bottom)/2`` along x (the default:
-  the fluctuations common to both pads cancel), the full force on each pad, and the
-  antisymmetric conservative-only estimator;
+  four estimators: the antisymmetric ``(F_top - F_bottom)/2`` along x of the full forces
+  (``F_full``: the fluctuations common to both pads cancel), the full force on each pad,
+  and the antisymmetric conservative-only estimator (``F_conservative``).  ``F`` is the
+  conservative one on smooth walls (field forces and reflections: the friction, whose
+  mean is zero on a pad at rest, only adds noise, 20x the variance in a test bridge) and
+  the full one on particle walls (``F_estimator`` says which);
 * ``F/(gamma L)``: divided by the measured liquid-vapour tension and by the length of
   contact line normal to the motion (the strip width ``W`` for strip pads, i.e. the force
   per unit width; the side ``L`` for square pads), the model's dimensionless force;
@@ -287,6 +290,7 @@ class Setup:
     level: float
     liquid_density: float | None
     u_max: float
+    estimator: str            # F's estimator: 'conservative' (smooth walls) or 'full'
 
     @property
     def radians(self):
@@ -378,15 +382,15 @@ def stage_table(setup, steps, u_all, data, n_completed, discard, path, notes):
         r["gap"], r["gap_err"] = ((setup.h, 0.0) if data["gap"] is None
                                   else _est(np.asarray(data["gap"], float).reshape(-1)[sel])[:2])
         anti = 0.5 * (fx["force_top"][sel] - fx["force_bottom"][sel])
-        for key, x in (("F", anti), ("F_top", fx["force_top"][sel]), ("F_bottom", fx["force_bottom"][sel])):
-            r[key], r[key + "_err"], c = _est(x)
-            if key == "F":
-                r["converged"] = c
+        for key, x in (("F_full", anti), ("F_top", fx["force_top"][sel]), ("F_bottom", fx["force_bottom"][sel])):
+            r[key], r[key + "_err"], r[key + "_converged"] = _est(x)
         if cons:
             ct, cb = fx["force_top_conservative"][sel], fx["force_bottom_conservative"][sel]
             for key, x in (("F_conservative", 0.5 * (ct - cb)), ("F_top_conservative", ct),
                            ("F_bottom_conservative", cb)):
-                r[key], r[key + "_err"], _ = _est(x)
+                r[key], r[key + "_err"], r[key + "_converged"] = _est(x)
+        best = "F_conservative" if setup.estimator == "conservative" else "F_full"
+        r["F"], r["F_err"], r["converged"] = r[best], r[best + "_err"], r[best + "_converged"]
         bottom, top = prof["bottom"][sel], prof["top"][sel]
         lines, wet = _pad_lines(setup, bottom, top, r["u"])
         lines_err, wet_err = _line_errors(setup, bottom, top, r["u"])
@@ -572,7 +576,8 @@ class BridgeAnalysis:
             "stage": [r["stage"] for r in rows], "n_samples": [r["n"] for r in rows],
             "u": _json_list(m.u), "u_over_h": _json_list(m.u / s.h),
             "gap": col("gap"), "gap_err": col("gap_err"),
-            "F": col("F"), "F_err": col("F_err"),
+            "F_estimator": s.estimator,
+            "F": col("F"), "F_err": col("F_err"), "F_full": col("F_full"), "F_full_err": col("F_full_err"),
             "F_over_gammaL": _json_list(m.Fg), "F_over_gammaL_err": _json_list(m.Fg_err),
             "F_top": col("F_top"), "F_top_err": col("F_top_err"),
             "F_bottom": col("F_bottom"), "F_bottom_err": col("F_bottom_err"),
@@ -649,7 +654,8 @@ def format_summary(result):
             + f", gamma = {r['surface_tension']:.4g} +- {r['surface_tension_err']:.2g}")
     cols = (f"{'u':>8} {'u/h':>7} {'F/(gamma ' + norm + ')':>19} {'model':>8} {'regime':>7} "
             f"{'b_rear':>8} {'b_front':>8} {'t_rear':>8} {'t_front':>8} {'wet_b':>6} {'wet_t':>6} {'flag':>7}")
-    lines = [head, "F = (F_top - F_bottom)/2 along x, +- 1 s.e. (block-averaged); regime measured/model; "
+    lines = [head, f"F = (F_top - F_bottom)/2 along x ({r['F_estimator']} forces), +- 1 s.e. (block-averaged); "
+             "regime measured/model; "
              "contact lines x from the bottom pad's centre",
              f"flag u>u_max: beyond the model's u_max = {_f(r['u_max_model'])} (eq. 12), outside the model: its "
              "model force and regime there are the formulas continued, not predictions", cols, "-" * len(cols)]

@@ -1,71 +1,143 @@
-"""A calibration table's points from droplet results (`analysis.droplet.analyze`), and its
-figure: theta against A_sw with the table's monotone interpolant."""
+"""A calibration table's points, from droplet results (`analysis.droplet.analyze`) run from
+both sides and from the Young route (`analysis.slit`), and its figure.
+
+Each A_sw of the droplet route is run twice: a droplet spreading from a steep cap (its
+contact line advances: the angle it stops at is theta_advancing) and one retracting from
+a flat cap (the line recedes: theta_receding).  An ideal wall has no hysteresis, the two
+agree, and the point's theta is their mean; its error holds both errors and half their
+difference.  The Young route gives theta from flat films (no contact line: method
+'young'; theta_advancing and theta_receding are not measured there).
+"""
+
+import math
 
 import numpy as np
 from scipy.interpolate import PchipInterpolator
 
 from .plotting import pyplot
 
+COLUMNS = ("A_sw", "theta", "theta_err", "theta_advancing", "theta_advancing_err", "theta_receding",
+           "theta_receding_err", "method")
+
+
+def _side(r):
+    """(theta, err, usable) of one droplet result: a film is theta = 0; an angle that still
+    drifts (converged False) or has no fit is not usable."""
+    if r["film"]:
+        return 0.0, 0.0, True
+    th, err = r["contact_angle"], r["contact_angle_err"]
+    ok = bool(np.isfinite(th) and np.isfinite(err) and r.get("converged") is not False)
+    return float(th), float(err), ok
+
+
+def droplet_point(advancing, receding):
+    """The table point of one A_sw from its two droplet results (either may be None: the
+    point then rests on the other side alone); None when neither side is usable."""
+    sides = {}
+    for name, r in (("advancing", advancing), ("receding", receding)):
+        if r is not None:
+            th, err, ok = _side(r)
+            if ok:
+                sides[name] = (th, err)
+    if not sides:
+        return None
+    a = advancing["A_sw"] if advancing is not None else receding["A_sw"]
+    nan = float("nan")
+    ta, ea = sides.get("advancing", (nan, nan))
+    tr, er = sides.get("receding", (nan, nan))
+    if len(sides) == 2:
+        theta = 0.5 * (ta + tr)
+        err = math.sqrt(0.25 * (ea ** 2 + er ** 2) + (0.5 * (ta - tr)) ** 2)
+    else:
+        theta, err = next(iter(sides.values()))
+    return {"A_sw": float(a), "theta": theta, "theta_err": err, "theta_advancing": ta, "theta_advancing_err": ea,
+            "theta_receding": tr, "theta_receding_err": er, "method": "droplet"}
+
+
+def young_point(a_sw, theta, theta_err):
+    nan = float("nan")
+    return {"A_sw": float(a_sw), "theta": float(theta), "theta_err": float(theta_err), "theta_advancing": nan,
+            "theta_advancing_err": nan, "theta_receding": nan, "theta_receding_err": nan, "method": "young"}
+
 
 def _pool_adjacent_violators(A, th, err):
     """Weighted isotonic regression of theta on A_sw (Ayer et al., Ann. Math. Stat. 26,
     641, 1955): neighbours whose angles decrease are pooled into their weighted mean
     (weights 1/err^2), at their weighted mean A_sw, until the angles rise strictly.
-    Returns the pooled points and, for each, how many runs it holds."""
+    Returns the pooled points and, for each, the indices of the points it holds."""
     w = 1.0 / np.maximum(err, 1e-3) ** 2
-    blocks = [[a, t, wt, 1] for a, t, wt in zip(A, th, w)]
+    blocks = [[a, t, wt, [i]] for i, (a, t, wt) in enumerate(zip(A, th, w))]
     k = 0
     while k < len(blocks) - 1:
         if blocks[k + 1][1] <= blocks[k][1]:
-            a0, t0, w0, n0 = blocks[k]
-            a1, t1, w1, n1 = blocks.pop(k + 1)
+            a0, t0, w0, i0 = blocks[k]
+            a1, t1, w1, i1 = blocks.pop(k + 1)
             wt = w0 + w1
-            blocks[k] = [(a0 * w0 + a1 * w1) / wt, (t0 * w0 + t1 * w1) / wt, wt, n0 + n1]
+            blocks[k] = [(a0 * w0 + a1 * w1) / wt, (t0 * w0 + t1 * w1) / wt, wt, i0 + i1]
             k = max(k - 1, 0)
         else:
             k += 1
-    b = np.array(blocks)
-    return b[:, 0], b[:, 1], 1.0 / np.sqrt(b[:, 2]), b[:, 3].astype(int)
+    return (np.array([b[0] for b in blocks]), np.array([b[1] for b in blocks]),
+            1.0 / np.sqrt(np.array([b[2] for b in blocks])), [b[3] for b in blocks])
 
 
-def fit_table(results):
-    """Points for the table from droplet results sorted by A_sw: film runs (theta = 0) are
-    kept only for the least attractive one (a film at A_sw says theta = 0 there and below);
-    runs without a fitted angle, or whose angle still drifts (not converged), are dropped.
-    Neighbours whose angles fall as A_sw weakens (equal within their scatter, or
-    hysteresis) are pooled by weighted isotonic regression, so the table is monotone.
-    Returns (A_sw, theta, theta_err, runs per point)."""
-    rs = sorted(results, key=lambda r: r["A_sw"])
-    films = [r for r in rs if r["film"]]
-    keep = [films[-1]] if films else []
-    keep += [r for r in rs if not r["film"] and np.isfinite(r["contact_angle"]) and r.get("converged") is not False]
-    keep.sort(key=lambda r: r["A_sw"])
+def fit_table(points):
+    """The table's columns (COLUMNS) from points (`droplet_point`, `young_point`): complete
+    wetting (theta = 0) is kept only at the least attractive A_sw that shows it (a film
+    there says theta = 0 at every stronger wall); neighbours whose angles fall as A_sw
+    weakens (equal within their scatter, or hysteresis) are pooled by weighted isotonic
+    regression, so the table is monotone (a pooled point's other columns are the
+    weighted means of its points', its method 'a+b' if they differ).  Returns
+    ({column: list}, runs per point)."""
+    ps = sorted((p for p in points if p is not None), key=lambda p: p["A_sw"])
+    zeros = [p for p in ps if p["theta"] == 0.0]
+    keep = ([zeros[-1]] if zeros else []) + [p for p in ps if p["theta"] > 0.0]
     if len(keep) < 2:
-        raise ValueError(f"only {len(keep)} converged droplet run(s): a table needs 2; run longer (--steps)")
-    A = np.array([r["A_sw"] for r in keep])
-    th = np.array([r["contact_angle"] for r in keep])
-    err = np.array([r["contact_angle_err"] if np.isfinite(r["contact_angle_err"]) else 1.0 for r in keep])
-    return _pool_adjacent_violators(A, th, err)
+        raise ValueError(f"only {len(keep)} usable point(s): a table needs 2; run longer (--steps)")
+    A = np.array([p["A_sw"] for p in keep])
+    th = np.array([p["theta"] for p in keep])
+    err = np.array([p["theta_err"] if np.isfinite(p["theta_err"]) else 1.0 for p in keep])
+    A, th, err, groups = _pool_adjacent_violators(A, th, err)
+    cols = {c: [] for c in COLUMNS}
+    for a, t, e, g in zip(A, th, err, groups):
+        cols["A_sw"].append(float(a))
+        cols["theta"].append(float(t))
+        cols["theta_err"].append(float(e))
+        w = np.array([1.0 / max(keep[i]["theta_err"], 1e-3) ** 2 for i in g])
+        for c in COLUMNS[3:7]:
+            v = np.array([keep[i][c] for i in g])
+            fin = np.isfinite(v)
+            cols[c].append(float(np.sum(w[fin] * v[fin]) / np.sum(w[fin])) if fin.any() else float("nan"))
+        cols["method"].append("+".join(dict.fromkeys(keep[i]["method"] for i in g)))
+    return cols, np.array([len(g) for g in groups])
 
 
-def plot(A, th, err, fluid, path, title, unconverged=()):
+def plot(cols, path, title, unconverged=()):
+    """theta against A_sw: the table's points (droplet: advancing and receding beside their
+    mean; Young route), its monotone PCHIP interpolant, and runs left out."""
     plt = pyplot()
-    fig, ax = plt.subplots(figsize=(6.4, 4.4), constrained_layout=True)
+    A, th, err = (np.asarray(cols[k], dtype=float) for k in ("A_sw", "theta", "theta_err"))
+    fig, ax = plt.subplots(figsize=(6.8, 4.6), constrained_layout=True)
     a = np.linspace(A.min(), A.max(), 300)
     ax.plot(a, PchipInterpolator(A, th)(a), color="k", lw=1.5, label="PCHIP interpolant (the table)")
-    ax.errorbar(A, th, yerr=err, fmt="o", color="tab:blue", capsize=3, label="droplet runs (1 s.e.)")
+    young = np.array(["young" in m for m in cols["method"]])
+    drop = ~young
+    ax.errorbar(A[drop], th[drop], yerr=err[drop], fmt="o", color="tab:blue", capsize=3,
+                label="droplets: mean of both sides (1 s.e., with half their difference)")
+    for key, mark, col, name in (("theta_advancing", "^", "tab:orange", "advancing (spreading from a steep cap)"),
+                                 ("theta_receding", "v", "tab:green", "receding (retracting from a flat cap)")):
+        v = np.asarray(cols[key], dtype=float)
+        ax.plot(A, v, mark, ms=4, color=col, mfc="none", label=name)
+    if young.any():
+        ax.errorbar(A[young], th[young], yerr=err[young], fmt="s", color="tab:purple", capsize=3,
+                    label="Young route: films in a slit (1 s.e.)")
     if len(unconverged):
         ua, ut = np.array(unconverged).T
-        ax.plot(ua, ut, "v", mfc="none", color="tab:red", label="not converged (last block; still spreading)")
-    A_ll = fluid["A"] if not isinstance(fluid["A"], dict) else None
-    if A_ll:
-        c = np.clip(2 * a / A_ll - 1, -1, 1)
-        ax.plot(a, np.degrees(np.arccos(c)), ls="--", color="0.5", lw=1,
-                label=r"first guess $\cos\theta = 2A_{sw}/A_{ll} - 1$")
+        ax.plot(ua, ut, "x", color="tab:red", label="left out: still drifting (last block)")
     ax.set_xlabel(r"$A_{sw}$ (wall-liquid amplitude)")
     ax.set_ylabel(r"contact angle $\theta$ (deg)")
-    ax.set_ylim(0, 180)
+    ax.set_ylim(-3, 183)
     ax.set_title(title, fontsize=9)
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=7)
     fig.savefig(path, dpi=130)
-    plt.close(fig)
+    pyplot().close(fig)

@@ -2,8 +2,11 @@
 
 The y-averaged density field `density_xz` (x centred on the liquid) is averaged over the
 sampled steps; the iso-density contour at `level` (half the liquid density by default, the
-liquid density being the median of the bins denser than 70 % of geometry.density) is
-fitted by a circle above the excluded layers next to the wall (analysis.contact_angle).
+liquid density being the median of the bins denser than 70 % of geometry.density more
+than LAYER r_c above the wall, where an attractive wall's dense first layer is left out)
+is fitted by a circle above the excluded layers next to the wall (analysis.contact_angle).
+A liquid layer over the whole wall (the layer within LAYER of it denser than the level
+everywhere) is complete wetting: a film, theta = 0, whether or not a droplet sits on it.
 The standard error comes from the scatter of the angles fitted to the mean fields of
 consecutive blocks of the run (blocks of equal length, each much longer than the
 relaxation of the interface: their fits are taken as independent); with fewer than
@@ -30,6 +33,9 @@ from .contact_angle import fit_cap
 
 N_BLOCKS = 8
 MIN_BLOCKS = 4
+# r_c: the layer next to the wall in which a film is seen, and below which the liquid's
+# density is not taken (an attractive wall packs its first layer)
+LAYER = 1.0
 # degrees: the largest combined error of the halves with which "no drift" means something
 # (converged runs of the shipped calibration have angle errors of 0.5-1.7 degrees, their
 # halves' combined error about twice that)
@@ -63,7 +69,8 @@ def analyze(path, discard=0, level=None, exclude=1.0, blocks=N_BLOCKS):
     z = (np.arange(nz) + 0.5) * Lz / nz
     z_wall = scene["geometry"]["wall_thickness"]
     mean = fields.mean(axis=0)
-    dense = mean[mean > 0.7 * scene["geometry"]["density"]]
+    above = mean[:, z > z_wall + LAYER]
+    dense = above[above > 0.7 * scene["geometry"]["density"]]
     rho_l = float(np.median(dense)) if dense.size else float("nan")
     lev = 0.5 * rho_l if level is None else level
     fit = _fit(x, z, mean, z_wall, lev, exclude)
@@ -73,7 +80,7 @@ def analyze(path, discard=0, level=None, exclude=1.0, blocks=N_BLOCKS):
            "base_width": float("nan"), "height": float("nan"), "film": False,
            "temperature": float(np.mean(temps)) if temps is not None and temps.size else float("nan")}
     # a liquid that covers the whole wall has no contact line: complete wetting (within this box)
-    layer = mean[:, (z > z_wall) & (z < z_wall + 1.5)].mean(axis=1)
+    layer = mean[:, (z > z_wall) & (z < z_wall + LAYER)].mean(axis=1)
     if np.all(layer > lev):
         res.update(film=True, contact_angle=0.0, contact_angle_err=0.0, base_width=float(Lx))
         return res

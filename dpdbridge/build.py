@@ -4,7 +4,7 @@ import numpy as np
 
 from . import wall_particles
 from .forcefield import Fluid, State
-from .geometry import bridge_geometry, solid_bodies
+from .geometry import bridge_geometry, slit_geometry, solid_bodies
 from .lattice import lattice_fill, spatial_order
 from .scene import pair_matrix
 
@@ -26,6 +26,20 @@ def _liquid_positions(scene, rng):
         n = int(round(geo["density"] * g["L"] * g["h"] * (g["y_extent"][1] - g["y_extent"][0])))
         pos = lattice_fill(lo, hi, n, rng)
         return pos[spatial_order(pos, scene["fluid"]["r_c"] + scene["run"]["skin"])]
+    elif geo["kind"] == "slit":
+        g = slit_geometry(scene)
+        z0, z1 = g["z_bottom"] + 0.05, g["z_top"] - 0.05
+        if geo["film"] == "fill":
+            lo[2], hi[2] = z0, z1
+        else:
+            t = geo["thickness"] if geo["film"] == "bottom" else 0.5 * geo["thickness"]
+            lo[2], hi[2] = z0, z0 + t
+            if geo["film"] == "both":
+                n = int(round(geo["density"] * box[0] * box[1] * t))
+                pos = np.concatenate([lattice_fill(lo, hi, n, rng),
+                                      lattice_fill(np.array([0.0, 0.0, z1 - t]), np.array([box[0], box[1], z1]), n,
+                                                   rng)])
+                return pos[spatial_order(pos, scene["fluid"]["r_c"] + scene["run"]["skin"])]
     elif geo["kind"] == "droplet":
         # a circular cap at geometry.initial_angle with the area of the circle of radius R
         # (by default a half cylinder, 90 degrees): a start near the final angle saves the
@@ -65,9 +79,11 @@ def liquid_fluid(scene):
 
 def initial_state(scene, species_names, rng):
     """Lattice positions at geometry.density in the liquid region, Maxwell velocities at kT
-    with zero total momentum; then the wall particles of the solids, if any (species by
-    name from `species_names`, the fluid's and the walls').  Particles are stored in cell
-    order for memory locality.  Returns (State, [Solid])."""
+    with zero total momentum; then, for particle walls, the wall particles of the solids
+    (species by name from `species_names`, the fluid's and the walls').  Particles are
+    stored in cell order for memory locality.  Returns (State, [(Solid, species spec)])
+    (geometry.solid_bodies, each Solid's particle range start..stop set; empty for smooth
+    walls, which have no particles)."""
     pos = _liquid_positions(scene, rng)
     n = pos.shape[0]
     kT = scene["fluid"]["kT"]
@@ -75,8 +91,9 @@ def initial_state(scene, species_names, rng):
     vel -= vel.mean(axis=0)
     species = np.zeros(n, dtype=np.int64)
     bodies = solid_bodies(scene)
-    solids = []
-    if bodies:
+    for body, _ in bodies:
+        body.start = body.stop = n
+    if bodies and scene["walls"]["model"] == "particles":
         run = scene["run"]
         box = np.asarray(scene["box"]["size"], dtype=float)
         cell = scene["fluid"]["r_c"] + run["skin"]
@@ -92,9 +109,8 @@ def initial_state(scene, species_names, rng):
             start = body.stop
             parts.append(w)
             sp.append(_species_of(name, w, species_names))
-            solids.append(body)
         pos = np.concatenate(parts)
         species = np.concatenate(sp)
         vel = np.concatenate([vel, np.zeros((pos.shape[0] - n, 3))])
     return (State(pos=np.ascontiguousarray(pos), vel=np.ascontiguousarray(vel), species=species,
-                  tag=np.arange(pos.shape[0], dtype=np.int64)), solids)
+                  tag=np.arange(pos.shape[0], dtype=np.int64)), bodies)

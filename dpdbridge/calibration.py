@@ -39,6 +39,7 @@ class Table:
     surface_tension: float
     surface_tension_err: float
     command: str
+    walls: dict       # the wall model the angles were measured on: {model, density (smooth walls)}
 
     @property
     def theta_range(self):
@@ -77,6 +78,16 @@ class Table:
                 raise CalibrationError(f"{key}: {self.path} was measured with fluid.{k} = {theirs!r}, the scene "
                                        f"has {mine!r}; calibrate this liquid (dpdbridge calibrate) or give A_sw")
 
+    def check_walls(self, walls, key="wetting.calibration"):
+        """A CalibrationError when the scene's wall model (walls.model and, for smooth
+        walls, walls.density) is not the one the table's angles were measured on."""
+        keys = ("model", "density") if walls["model"] == "smooth" else ("model",)
+        for k in keys:
+            if self.walls.get(k) != walls[k]:
+                raise CalibrationError(f"{key}: {self.path} was measured on walls.{k} = {self.walls.get(k)!r}, the "
+                                       f"scene has {walls[k]!r}; name a table of this wall model (or calibrate it) "
+                                       "or give A_sw")
+
 
 def find(name):
     """Path of a table: a name among the shipped tables (inputs/calibration/NAME.toml) or a
@@ -97,7 +108,7 @@ def load(name):
         err = np.asarray(pts.get("theta_err", np.zeros_like(th)), dtype=float)
         st = raw.get("surface_tension", {})
         table = Table(str(path), A, th, err, dict(raw["liquid"]), float(st.get("value", np.nan)),
-                      float(st.get("err", np.nan)), str(raw.get("command", "")))
+                      float(st.get("err", np.nan)), str(raw.get("command", "")), dict(raw["walls"]))
     except (KeyError, TypeError, ValueError) as e:
         raise CalibrationError(f"{path}: not a calibration table ({e})") from None
     if A.size < 2 or A.size != th.size or err.size != th.size:
@@ -108,20 +119,35 @@ def load(name):
     return table
 
 
-def dumps(A_sw, theta, theta_err, liquid, surface_tension, command, extra=None):
-    """TOML text of a table."""
-    def fmt(xs, p):
-        return "[" + ", ".join(str(x) if isinstance(x, (int, np.integer)) else f"{x:.{p}f}" for x in xs) + "]"
+def _toml_list(xs, digits):
+    def one(x):
+        if isinstance(x, str):
+            return f'"{x}"'
+        if isinstance(x, (bool, np.bool_)):
+            return "true" if x else "false"
+        if isinstance(x, (int, np.integer)):
+            return str(int(x))
+        return "nan" if x is None or not np.isfinite(x) else f"{x:.{digits}f}"
+    return "[" + ", ".join(one(x) for x in xs) + "]"
 
+
+def dumps(points, liquid, walls, surface_tension, command, extra=None):
+    """TOML text of a table.  points: {name: list}, A_sw, theta and theta_err first, then
+    whatever else the calibration measured per point (theta_advancing, theta_receding and
+    their errors, the method); walls: {model, density}; surface_tension: (value, err,
+    source); extra: more keys of [points] about the runs (lists or numbers)."""
     lines = ["# contact-angle calibration of a dpdbridge liquid; made by the command below",
              f'command = "{command}"', ""]
     lines.append("[liquid]")
     for k, v in liquid.items():
         lines.append(f"{k} = {v!r}" if not isinstance(v, str) else f'{k} = "{v}"')
+    lines += ["", "[walls]"] + [f"{k} = {v!r}" if not isinstance(v, str) else f'{k} = "{v}"' for k, v in walls.items()]
     lines.append("")
     st_value, st_err, st_source = surface_tension
     lines += ["[surface_tension]", f"value = {st_value!r}", f"err = {st_err!r}", f'source = "{st_source}"', ""]
-    lines += ["[points]", f"A_sw = {fmt(A_sw, 3)}", f"theta = {fmt(theta, 2)}", f"theta_err = {fmt(theta_err, 2)}"]
+    lines.append("[points]")
+    for k, v in points.items():
+        lines.append(f"{k} = {_toml_list(v, 3 if k == 'A_sw' else 2)}")
     for k, v in (extra or {}).items():
-        lines.append(f"{k} = {fmt(v, 2) if isinstance(v, (list, np.ndarray)) else repr(v)}")
+        lines.append(f"{k} = {_toml_list(v, 2) if isinstance(v, (list, np.ndarray)) else repr(v)}")
     return "\n".join(lines) + "\n"

@@ -25,6 +25,7 @@ from .scene import pair_matrix
 _WALLS = {
     "droplet": (("wall", "A_sw", "theta"),),
     "bridge": (("bottom", "A_sw_bottom", "theta_bottom"), ("top", "A_sw_top", "theta_top")),
+    "slit": (("bottom", "A_sw", "theta"), ("top", "A_sw", "theta")),
 }
 _SURROUNDINGS = (("bottom_of", "A_sw_of", "theta_of"), ("top_of", "A_sw_of", "theta_of"))
 
@@ -70,6 +71,12 @@ def _sha256(path):
     return hashlib.sha256(open(path, "rb").read()).hexdigest()
 
 
+def table_name(scene):
+    """The calibration table a scene names: wetting.calibration, by default the shipped
+    table of its wall model."""
+    return scene["wetting"]["calibration"] or scene["walls"]["model"]
+
+
 def resolve(scene):
     """The Derived record of a parsed scene: each wall's A_sw and theta through the
     calibration table.  A wall given by theta needs the table (a SceneError names the key
@@ -84,10 +91,12 @@ def resolve(scene):
         return Derived()
     wet = scene["wetting"]
     needs_table = any(wet[t] is not None for _, _, t in specs)
+    name = table_name(scene)
     table = None
     try:
-        table = calibration.load(wet["calibration"])
+        table = calibration.load(name)
         table.check_liquid(scene["fluid"])
+        table.check_walls(scene["walls"])
     except CalibrationError as e:
         if needs_table:
             key = next(t for _, _, t in specs if wet[t] is not None)
@@ -106,7 +115,7 @@ def resolve(scene):
                 raise SceneError(f"wetting.{t_key}: {e}") from None
     record = None
     if table is not None:
-        record = {"name": wet["calibration"], "path": table.path, "sha256": _sha256(table.path),
+        record = {"name": name, "path": table.path, "sha256": _sha256(table.path),
                   "surface_tension": table.surface_tension, "surface_tension_err": table.surface_tension_err}
     return Derived(walls, record)
 

@@ -19,7 +19,8 @@ CPU_S_PER_PARTICLE_STEP = 1.3e-6
 
 def particles(scene):
     """About how many particles a scene holds: the liquid at geometry.density in its
-    initial region, and each solid's box filled with wall particles at the same density."""
+    initial region, and, for particle walls, each solid's box filled with wall particles
+    at the same density (smooth walls have none)."""
     geo, box = scene["geometry"], scene["box"]["size"]
     Lx, Ly, Lz = box
     kind = geo["kind"]
@@ -29,9 +30,13 @@ def particles(scene):
         liquid = math.pi * geo["radius"] ** 2 * Ly
     elif kind == "bridge":
         liquid = geo["L"] * geo["h"] * (Ly if geo["pad"] == "strip" else geo["L"])
+    elif kind == "slit":
+        liquid = Lx * Ly * (geo["h"] if geo["film"] == "fill" else geo["thickness"])
     else:
         liquid = Lx * Ly * Lz
-    walls = sum(float(np.prod(body.hi - body.lo)) for body, _ in solid_bodies(scene))
+    walls = 0.0
+    if scene["walls"]["model"] == "particles":
+        walls = sum(float(np.prod(body.hi - body.lo)) for body, _ in solid_bodies(scene))
     return int(round(geo["density"] * (liquid + walls)))
 
 

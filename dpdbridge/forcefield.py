@@ -100,23 +100,33 @@ class ForceField:
         if not self.fluid.many_body:
             return None
         kernels.local_density(pos, nl.count, nl.index, self.box, self.half, self.fluid.r_d, self.kernel_id, out)
-        if self.walls is not None:  # wall rows list only fluid neighbours: add the wall-wall part
-            out[self.walls.n_fluid:] += self.walls.rho_static
         return out
+
+    def density(self, st, nl):
+        """st.rho from the positions (None for plain DPD): the density pass, with the walls'
+        part.  Also what a resumed run recomputes before its first step (its forces come
+        from the checkpoint, its densities and the walls' fields from the positions)."""
+        f = self.fluid
+        if f.many_body and (st.rho is None or st.rho.shape[0] != st.n):
+            st.rho = np.empty(st.n)
+        rho = self.local_density(st.pos, nl, st.rho)
+        if self.walls is not None:
+            self.walls.add_density(st, rho)
+        return rho
 
     def compute(self, st, nl, vel_dissipative=None, thermo=None, virial=None):
         """Fill st.force at st.pos; thermo = [gamma, sigma, 1/sqrt(dt)] adds the DPD
         dissipative and random forces (seen with vel_dissipative) in the same pass."""
         f = self.fluid
-        if f.many_body and (st.rho is None or st.rho.shape[0] != st.n):
-            st.rho = np.empty(st.n)
-        rho = self.local_density(st.pos, nl, st.rho)
+        rho = self.density(st, nl)
         if st.force is None or st.force.shape != st.pos.shape:
             st.force = np.empty_like(st.pos)
         vel = st.vel if vel_dissipative is None else vel_dissipative
         args = (st.pos, vel, st.species, st.tag, nl.count, nl.index, self.box, self.half, self.A, f.r_c, rho, f.B,
                 f.r_d, thermo, self.key, st.step)
         kernels.pair_forces(*args, st.force)
+        if self.walls is not None:
+            self.walls.add_forces(st)
         if virial is not None:
             kernels.pair_virial(*args, virial)
         if self.gravity is not None:
@@ -124,11 +134,16 @@ class ForceField:
             st.force[:nf] += self.gravity
 
     def potential_energy(self, st, nl):
-        """Total potential energy (Warren kernel or plain DPD only: see kernels)."""
+        """Total potential energy (Warren kernel or plain DPD only: see kernels), with a
+        smooth wall's field energy."""
         f = self.fluid
         rho = self.local_density(st.pos, nl, np.empty(st.n) if f.many_body else None)
+        if self.walls is not None:
+            self.walls.add_density(st, rho)
         u = kernels.potential_energy(st.pos, st.species, nl.count, nl.index, self.box,
                                      self.half, self.A, f.r_c, rho, f.B, f.r_d)
+        if self.walls is not None:
+            u += self.walls.energy(st)
         if self.gravity is not None:
             u -= float(np.sum(st.pos @ self.gravity))
         return u

@@ -42,12 +42,22 @@ def bridge_geometry(scene):
     L, h, t = geo["L"], geo["h"], geo["wall_thickness"]
     u_end = shear_u_end(scene)
     rlist = scene["fluid"]["r_c"] + scene["run"]["skin"]
-    x_centre = 0.5 * (box[0] - u_end)
+    # the bottom pad leaves the room the top pad shears into (a released pad swings both ways)
+    x_centre = 0.5 * box[0] if scene["shear"]["mode"] == "released" else 0.5 * (box[0] - u_end)
     y_extent = (0.0, float(box[1])) if geo["pad"] == "strip" else (0.5 * (box[1] - L), 0.5 * (box[1] + L))
     z_bottom = 2 * rlist + t
     return {"x_centre": float(x_centre), "y_extent": y_extent, "z_bottom": float(z_bottom),
             "z_top": float(z_bottom + h), "L": L, "h": h, "t": t, "confinement": geo["confinement"],
             "pad": geo["pad"]}
+
+
+def slit_geometry(scene):
+    """Where a slit's walls are: z_bottom / z_top (the wetted faces), h, t."""
+    geo = scene["geometry"]
+    rlist = scene["fluid"]["r_c"] + scene["run"]["skin"]
+    t = geo["wall_thickness"]
+    z_bottom = 2 * rlist + t
+    return {"z_bottom": float(z_bottom), "z_top": float(z_bottom + geo["h"]), "h": geo["h"], "t": t}
 
 
 def solid_bodies(scene):
@@ -59,6 +69,13 @@ def solid_bodies(scene):
         t = geo["wall_thickness"]
         return [(Solid("wall", np.array([0.0, 0.0, 0.0]), np.array([box[0], box[1], t]),
                        np.array([True, True, False])), "wall")]
+    if geo["kind"] == "slit":
+        g = slit_geometry(scene)
+        spans = np.array([True, True, False])
+        return [(Solid("bottom", np.array([0.0, 0.0, g["z_bottom"] - g["t"]]), np.array([box[0], box[1], g["z_bottom"]]),
+                       spans), "bottom"),
+                (Solid("top", np.array([0.0, 0.0, g["z_top"]]), np.array([box[0], box[1], g["z_top"] + g["t"]]),
+                       spans.copy()), "top")]
     if geo["kind"] != "bridge":
         return []
     g = bridge_geometry(scene)

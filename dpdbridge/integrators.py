@@ -86,16 +86,20 @@ class Shardlow:
         n = st.n if walls is None else walls.n_fluid
         if f.thermostat:
             # pairs are taken from the list valid at the current positions
-            if walls is None:
+            if walls is None or walls.solid_from is None:
                 kernels.ou_sweep(nl, st.pos, st.vel, st.tag, f.r_c, f.gamma, f.kT, dt, ff.key, st.step, virial)
             else:
                 kernels.ou_sweep(nl, st.pos, st.vel, st.tag, f.r_c, f.gamma, f.kT, dt, ff.key, st.step, virial,
-                                 walls.n_fluid, walls.impulse)
+                                 walls.solid_from, walls.impulse)
+        if walls is not None:
+            walls.before_drift(st, dt, ff.key)
         _kick_drift(st.pos, st.vel, st.force, dt, ff.box, ff.periodic, n)
         stuck = 0 if walls is None else walls.after_drift(st, dt)
         st.step += 1
         nl.update(st.pos)
         ff.compute(st, nl, virial=virial)
+        if walls is not None:
+            walls.after_forces(st, nl, ff, self)
         _kick(st.vel, st.force, 0.5 * dt, n)
         return stuck
 
@@ -131,11 +135,15 @@ class ModifiedVelocityVerlet:
             self._vpred = np.empty_like(st.vel)
         walls = ff.walls
         n = st.n if walls is None else walls.n_fluid
+        if walls is not None:
+            walls.before_drift(st, dt, ff.key)
         _mvv_drift(st.pos, st.vel, st.force, self._vpred, dt, self.lam, ff.box, ff.periodic, n)
         stuck = 0 if walls is None else walls.after_drift(st, dt)
         st.step += 1
         nl.update(st.pos)
         ff.compute(st, nl, vel_dissipative=self._vpred, thermo=self.thermo, virial=virial)
+        if walls is not None:
+            walls.after_forces(st, nl, ff, self)
         _kick(st.vel, st.force, 0.5 * dt, n)
         return stuck
 

@@ -138,6 +138,31 @@ class DensityProfileZ(Observable):
         return counts / self.bin_volume
 
 
+class FlowProfileZ(Observable):
+    """Fluid number density and x-momentum density (unit masses) in bins along z at fixed
+    positions (walls do not drift): [nbins, 2].  The mean of the second column over the
+    mean of the first is the flow profile v_x(z), unbiased by bins that are sometimes
+    empty."""
+
+    name = "flow_profile_z"
+
+    def __init__(self, scene):
+        Lx, Ly, Lz = scene["box"]["size"]
+        self.nbins = max(1, int(round(Lz / scene["output"]["profile_bin"])))
+        self.Lz = Lz
+        self.bin_volume = Lx * Ly * Lz / self.nbins
+
+    def shape(self, sim):
+        return (self.nbins, 2)
+
+    def sample(self, sim, virial):
+        p = sim.state.pos[:sim.n_fluid]
+        k = np.minimum((p[:, 2] / self.Lz * self.nbins).astype(np.int64), self.nbins - 1)
+        counts = np.bincount(k, minlength=self.nbins)
+        momentum = np.bincount(k, weights=sim.state.vel[:sim.n_fluid, 0], minlength=self.nbins)
+        return np.stack([counts, momentum], axis=1) / self.bin_volume
+
+
 class DensityXZ(Observable):
     """Fluid number density averaged over y, in square bins over x and z, with the
     liquid's centre of mass along x moved to the box centre (a droplet diffuses along
@@ -212,6 +237,8 @@ def make_observables(scene):
             out.append(DensityProfileZ(scene))
         elif name == "density_xz":
             out.append(DensityXZ(scene))
+        elif name == "flow_profile_z":
+            out.append(FlowProfileZ(scene))
         elif name == "solid_forces":
             for body, _ in solid_bodies(scene):
                 out += [SolidForce(body.name, False), SolidForce(body.name, True)]

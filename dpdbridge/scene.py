@@ -21,7 +21,7 @@ from .schema import SCHEMA, toml_value
 
 # observables that need a volume filled with fluid (meaningless with solids in the box)
 _BULK_ONLY = ("pressure_tensor", "pressure_tensor_conservative", "potential_energy")
-SOLID_GEOMETRIES = ("droplet", "bridge")
+SOLID_GEOMETRIES = ("droplet", "bridge", "slit")
 _WALL_KEYS = ("A_sw", "theta", "theta_bottom", "theta_top", "theta_of", "A_sw_bottom", "A_sw_top", "A_sw_of")
 
 
@@ -251,7 +251,9 @@ def _check_relations(scene):
             raise SceneError(f"box.size: L{axis} = {box['size'][d]:g} is too small for the cutoff: "
                              f"needs >= 3 (r_c + run.skin) = {3 * rlist:g}")
     filled = float(np.prod(box["size"]))
-    if geo["kind"] == "slab":
+    if geo["kind"] == "slit":
+        filled = 0.0 if geo["h"] is None else box["size"][0] * box["size"][1] * geo["h"]
+    elif geo["kind"] == "slab":
         t = geo["thickness"]
         if t is None:
             raise SceneError("geometry.thickness: required for geometry.kind = 'slab'")
@@ -260,8 +262,8 @@ def _check_relations(scene):
             raise SceneError(f"geometry.thickness: must leave a vapour gap of at least 2 (r_c + run.skin) = {gap:g}: "
                              f"at most Lz - {gap:g} = {box['size'][2] - gap:g}, got {t:g}")
         filled *= t / box["size"][2]
-    elif geo["thickness"] is not None:
-        raise SceneError(f"geometry.thickness: only for geometry.kind = 'slab', not {geo['kind']!r}")
+    elif geo["thickness"] is not None and geo["kind"] != "slit":
+        raise SceneError(f"geometry.thickness: only for geometry.kind = 'slab' or 'slit', not {geo['kind']!r}")
     if round(geo["density"] * filled) < 2:
         raise SceneError(f"geometry.density: {geo['density']:g} puts fewer than 2 particles in the box")
     if run["integrator"] == "mvv" and run["lambda"] is None:
@@ -295,11 +297,13 @@ def _check_relations(scene):
 def _check_solids(scene, rlist):
     fl, box, geo, wet, out = (scene[s] for s in ("fluid", "box", "geometry", "wetting", "output"))
     kind = geo["kind"]
+    if kind != "slit" and geo["film"] != "fill":
+        raise SceneError(f"geometry.film: only for geometry.kind = 'slit', not {kind!r}")
     if kind != "bridge":
         for k, v in scene["shear"].items():
             if k in ("u_end", "u_end_h") and v is not None:
                 raise SceneError(f"shear.{k}: only for geometry.kind = 'bridge'")
-        for k in ("L", "h", "width"):
+        for k in ("L", "width") + (() if kind == "slit" else ("h",)):
             if geo[k] is not None:
                 raise SceneError(f"geometry.{k}: only for geometry.kind = 'bridge'")
     if kind not in SOLID_GEOMETRIES:
@@ -312,9 +316,10 @@ def _check_solids(scene, rlist):
                 raise SceneError(f"output.observables: {name} needs solids (geometry.kind droplet), not {kind!r}")
         return
     bad = [o for o in out["observables"] if o in _BULK_ONLY]
-    if bad:
-        raise SceneError(f"output.observables: {', '.join(bad)} need(s) a box filled with fluid; with solids use "
-                         "temperature, kinetic_energy, momentum, density_xz, solid_forces")
+    if bad and scene["walls"]["model"] == "particles":
+        raise SceneError(f"output.observables: {', '.join(bad)} need(s) a box filled with fluid (or smooth walls, "
+                         "whose energy is a field); with particle walls use temperature, kinetic_energy, momentum, "
+                         "density_xz, solid_forces")
     if geo["wall_thickness"] < fl["r_c"]:
         raise SceneError(f"geometry.wall_thickness: must be >= fluid.r_c = {fl['r_c']:g} (a thinner wall lets the "
                          f"fluid see through it), got {geo['wall_thickness']:g}")
@@ -340,6 +345,29 @@ def _check_solids(scene, rlist):
         _one_of(wet, "A_sw", "theta")
     elif kind == "bridge":
         _check_bridge(scene, rlist)
+    else:
+        _check_slit(scene, rlist)
+
+
+def _check_slit(scene, rlist):
+    fl, box, geo, wet = (scene[s] for s in ("fluid", "box", "geometry", "wetting"))
+    if geo["h"] is None:
+        raise SceneError("geometry.h: required for geometry.kind = 'slit' (the gap between its walls)")
+    h, t = geo["h"], geo["wall_thickness"]
+    if h < 2 * fl["r_c"]:
+        raise SceneError(f"geometry.h: a gap of {h:g} is below 2 r_c = {2 * fl['r_c']:g}: the walls would see each "
+                         "other")
+    need_z = h + 2 * t + 4 * rlist
+    if box["size"][2] < need_z:
+        raise SceneError(f"box.size: Lz = {box['size'][2]:g} is too short: needs >= h + 2 wall_thickness + 4 (r_c + "
+                         f"skin) = {need_z:g}")
+    if geo["film"] == "fill":
+        if geo["thickness"] is not None:
+            raise SceneError("geometry.thickness: a slit with geometry.film = 'fill' is filled; give a film "
+                             "('bottom' or 'both') a thickness")
+    elif geo["thickness"] is None or geo["thickness"] >= h:
+        raise SceneError(f"geometry.thickness: a film ('{geo['film']}') needs a thickness below the gap h = {h:g}")
+    _one_of(wet, "A_sw", "theta")
 
 
 def _check_bridge(scene, rlist):
@@ -364,13 +392,15 @@ def _check_bridge(scene, rlist):
             raise SceneError(f"wetting.{k}: a bridge has theta_bottom, theta_top (or A_sw_bottom, A_sw_top)")
     if sh["u_end"] is not None and sh["u_end_h"] is not None:
         raise SceneError("shear: give one of u_end and u_end_h")
+    released = sh["mode"] == "released"
+    _check_released(scene, released)
     u_end = shear_u_end(scene)
-    if sh["mode"] != "none" and u_end <= 0:
+    if sh["mode"] not in ("none", "released") and u_end <= 0:
         raise SceneError("shear.u_end: give the last displacement (shear.u_end or shear.u_end_h), or "
                          "shear.mode = 'none'")
-    if sh["gap"] == "free" and sh["mode"] != "steps":
-        raise SceneError(f"shear.gap: 'free' needs shear.mode = 'steps' (the gap is updated between stages), "
-                         f"not {sh['mode']!r}")
+    if sh["gap"] == "free" and sh["mode"] not in ("steps", "released"):
+        raise SceneError(f"shear.gap: 'free' needs shear.mode = 'steps' (the gap is updated between stages) or "
+                         f"'released', not {sh['mode']!r}")
     if sh["sweep"] == "return" and sh["mode"] != "steps":
         raise SceneError(f"shear.sweep: 'return' needs shear.mode = 'steps', not {sh['mode']!r}")
     if sh["gap"] == "fixed":
@@ -378,9 +408,11 @@ def _check_bridge(scene, rlist):
             if sh[k] is not None:
                 raise SceneError(f"shear.{k}: only for shear.gap = 'free'")
     margin = 2 * rlist + 0.5 * h
-    need_x = L + u_end + 2 * margin
+    reach = 2 * u_end if released else u_end        # a released pad swings to -u0 as well
+    need_x = L + reach + 2 * margin
     if Lx < need_x:
-        raise SceneError(f"box.size: Lx = {Lx:g} is too short for the pads and the shear: needs >= L + u_end + "
+        what = "2 shear.u0" if released else "u_end"
+        raise SceneError(f"box.size: Lx = {Lx:g} is too short for the pads and the shear: needs >= L + {what} + "
                          f"2 (2 (r_c + skin) + h/2) = {need_x:g}")
     if geo["pad"] == "square" and Ly < L + 2 * margin:
         raise SceneError(f"box.size: Ly = {Ly:g} is too short for square pads: needs >= L + 2 (2 (r_c + skin) + h/2) = "
@@ -404,17 +436,40 @@ def _check_bridge(scene, rlist):
                 raise SceneError(f"wetting.{k}: only for geometry.confinement = 'chemical'")
 
 
+def _check_released(scene, released):
+    sh, pad = scene["shear"], scene["pad"]
+    if not released:
+        for k in ("mass", "density"):
+            if pad[k] is not None:
+                raise SceneError(f"pad.{k}: only for shear.mode = 'released'")
+        if sh["u0"] is not None:
+            raise SceneError("shear.u0: only for shear.mode = 'released'")
+        return
+    if sh["u0"] is None:
+        raise SceneError("shear.u0: a released pad needs the offset it starts from")
+    if (pad["mass"] is None) == (pad["density"] is None):
+        raise SceneError("pad: give exactly one of pad.mass and pad.density for a released pad")
+    if scene["run"]["steps"] is None:
+        raise SceneError("run.steps: a released pad runs run.steps steps (held for run.equilibration of them)")
+    for k in ("u_end", "u_end_h"):
+        if sh[k] is not None:
+            raise SceneError(f"shear.{k}: a released pad starts from shear.u0 and has no last displacement")
+
+
 def _one_of(wet, a_key, theta_key):
     if (wet[a_key] is None) == (wet[theta_key] is None):
         raise SceneError(f"wetting: give exactly one of {a_key} and {theta_key}")
 
 
 def shear_u_end(scene):
-    """The last displacement of a bridge's shear: shear.u_end, or shear.u_end_h x h; 0
-    when the pads stay at rest (shear.mode = 'none') or for a scene that is no bridge."""
+    """The last displacement of a bridge's shear: shear.u_end, or shear.u_end_h x h (a
+    released pad's: shear.u0, where it starts); 0 when the pads stay at rest (shear.mode =
+    'none') or for a scene that is no bridge."""
     sh, geo = scene["shear"], scene["geometry"]
     if geo["kind"] != "bridge" or sh["mode"] == "none":
         return 0.0
+    if sh["mode"] == "released":
+        return sh["u0"]
     return sh["u_end"] if sh["u_end"] is not None else (sh["u_end_h"] or 0.0) * geo["h"]
 
 

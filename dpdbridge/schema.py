@@ -29,6 +29,8 @@ OBSERVABLES = {
     "kinetic_energy": "sum m v^2 / 2",
     "momentum": "total momentum [3]",
     "density_profile_z": "number density in bins of output.profile_bin along z, centred on the liquid's centre of mass",
+    "flow_profile_z": "fluid number density and x-momentum density in bins of output.profile_bin along z "
+                      "(absolute z, [nbins, 2]): their ratio averaged over samples is the flow profile v_x(z)",
     "density_xz": "fluid number density averaged over y in bins of output.profile_bin along x and z, x centred on "
                   "the liquid's centre of mass (sampled every output.field_every steps)",
     "solid_forces": "per solid NAME, force_NAME and force_NAME_conservative [3]: the force of the fluid on it "
@@ -56,10 +58,15 @@ SCHEMA = {
     "geometry": {
         "kind": Key("str", "bulk", "initial liquid: 'bulk' fills the box, 'slab' a film normal to z with two free "
                     "surfaces, 'droplet' a cylinder (axis along y, periodic) on a flat wall at the bottom of the box, "
-                    "'bridge' a liquid bridge between two pads",
-                    choices=("bulk", "slab", "droplet", "bridge")),
+                    "'bridge' a liquid bridge between two pads, 'slit' liquid between two flat walls (a gap h, "
+                    "walls spanning x and y) filling it or as films on them (geometry.film)",
+                    choices=("bulk", "slab", "droplet", "bridge", "slit")),
         "density": Key("float", 6.05, "number density of the initial liquid", positive=True),
-        "thickness": Key("float", None, "film thickness along z (slab only); 0 < thickness < Lz", optional=True, positive=True),
+        "thickness": Key("float", None, "film thickness along z: the slab's (0 < thickness < Lz), or a slit's "
+                         "liquid in all (geometry.film 'bottom' or 'both')", optional=True, positive=True),
+        "film": Key("str", "fill", "slit: 'fill' (the liquid fills the gap), 'bottom' (a film of geometry.thickness on "
+                    "the bottom wall, the top wall dry) or 'both' (a film of half of it on each wall)",
+                    choices=("fill", "bottom", "both")),
         "radius": Key("float", None, "droplet only: the liquid's cross-section is that of a circle of this radius "
                       "(it starts as a half cylinder of radius sqrt(2) R on the wall)", optional=True,
                       positive=True),
@@ -68,7 +75,8 @@ SCHEMA = {
         "wall_thickness": Key("float", 1.0, "thickness of the solids' frozen wall particles; at least fluid.r_c",
                               positive=True),
         "L": Key("float", None, "bridge: pad length along x (the shear direction)", optional=True, positive=True),
-        "h": Key("float", None, "bridge: gap between the pads at u = 0", optional=True, positive=True),
+        "h": Key("float", None, "bridge: gap between the pads at u = 0; slit: gap between the walls", optional=True,
+                 positive=True),
         "width": Key("float", None, "bridge, strip pads: width W along y, which must equal Ly (the strip is periodic "
                      "along y); may be left out", optional=True, positive=True),
         "pad": Key("str", "strip", "bridge: 'strip' (periodic along y, force per unit width) or 'square' (L x L)",
@@ -77,13 +85,27 @@ SCHEMA = {
                            "'chemical' (flat plates: the pad region at theta, the rest at theta_of)",
                            choices=("topographic", "chemical")),
     },
+    "walls": {
+        "model": Key("str", "smooth", "the solids' model: 'smooth' (a uniform continuum of density walls.density "
+                     "acting through the MDPD law integrated over its volume: an ideal solid, no contact-angle "
+                     "hysteresis; specular reflection at its faces) or 'particles' (frozen liquid particles at the "
+                     "liquid's density, bounce-back at the faces: a rough solid with hysteresis, for unpinning "
+                     "studies)", choices=("smooth", "particles")),
+        "density": Key("float", 2.0, "smooth walls: number density rho_w of the continuum (with A_sw it sets the "
+                       "wettability; see inputs/README.md, 'Walls')", positive=True),
+        "friction": Key("float", 10.0, "smooth walls: friction gamma_w of the wall on the fluid (a dissipative and "
+                        "random force in the solid's frame, weighted by rho_w times the integral of w_c^2 over "
+                        "the solid); the default gives no slip (slip length 0.3 +- 0.1 r_c in a Poiseuille flow, "
+                        "inputs/README.md 'Walls'); 0: a perfectly slipping wall", low=0.0),
+    },
     "wetting": {
-        "A_sw": Key("float", None, "solid-fluid amplitude A_sw of the wall (droplet); give this or theta",
-                    optional=True),
-        "theta": Key("float", None, "contact angle of the wall in degrees (droplet), turned into A_sw by the "
+        "A_sw": Key("float", None, "solid-fluid amplitude A_sw of the wall (droplet, or both walls of a slit); give "
+                    "this or theta", optional=True),
+        "theta": Key("float", None, "contact angle of the wall in degrees (droplet, slit), turned into A_sw by the "
                      "calibration table; give this or A_sw", optional=True, low=0.0, high=180.0),
-        "calibration": Key("str", "default", "calibration table: a name in inputs/calibration/ or a path to a "
-                           ".toml file"),
+        "calibration": Key("str", None, "calibration table: a name among the shipped tables "
+                           "(inputs/calibration/NAME.toml) or a path to a .toml file; by default the table of the "
+                           "scene's wall model, walls.model", optional=True),
         "theta_bottom": Key("float", None, "bridge: contact angle of the bottom pad (degrees), or give A_sw_bottom",
                             optional=True, low=0.0, high=180.0),
         "theta_top": Key("float", None, "bridge: contact angle of the top pad (degrees), or give A_sw_top",
@@ -96,8 +118,11 @@ SCHEMA = {
     },
     "shear": {
         "mode": Key("str", "steps", "bridge: 'steps' (quasi-static steps of du: move, equilibrate, sample), 'ramp' "
-                    "(constant velocity after run.equilibration, samples binned by u) or 'none' (pads at rest)",
-                    choices=("steps", "ramp", "none")),
+                    "(constant velocity after run.equilibration, samples binned by u), 'none' (pads at rest) or "
+                    "'released' (the top pad held at shear.u0 for run.equilibration steps, then a free rigid body: "
+                    "the capillary self-alignment; [pad])", choices=("steps", "ramp", "none", "released")),
+        "u0": Key("float", None, "released: the offset the top pad is held at and released from", optional=True,
+                  positive=True),
         "du": Key("float", 0.25, "displacement step (steps), or the width of the u bins (ramp)", positive=True),
         "u_end": Key("float", None, "last displacement; give this or u_end_h", optional=True, low=0.0),
         "u_end_h": Key("float", None, "last displacement as a multiple of geometry.h", optional=True, low=0.0),
@@ -109,9 +134,10 @@ SCHEMA = {
                              "output.every)", low=0),
         "sampling": Key("int", 4000, "steps: sampled steps at each u (a multiple of output.every)", positive=True),
         "velocity": Key("float", 0.005, "ramp: pad velocity", positive=True),
-        "gap": Key("str", "fixed", "'fixed': the gap stays h (the model's assumption); 'free' (steps only): after "
+        "gap": Key("str", "fixed", "'fixed': the gap stays h (the model's assumption); 'free' (steps): after "
                    "each stage the top pad moves in z, during the next move, by shear.gap_compliance x (mean normal "
-                   "force - shear.load), at most h/20, as the paper's Surface Evolver runs update h(u)",
+                   "force - shear.load), at most h/20, as the paper's Surface Evolver runs update h(u); (released): "
+                   "the released pad moves in z too, under the fluid's normal force and pad.load",
                    choices=("fixed", "free")),
         "load": Key("float", 0.0, "free gap: the normal force on the top pad to reach (kT/r_c; > 0 pushes the "
                     "pads apart)"),
@@ -122,6 +148,16 @@ SCHEMA = {
                              "lines are measured", positive=True),
         "break_fraction": Key("float", 0.2, "the protocol stops when a pad's wet length falls below this fraction "
                               "of L (the bridge broke or left the pad)", low=0.0, high=1.0),
+    },
+    "pad": {
+        "mass": Key("float", None, "released top pad: its mass (the liquid's particles have mass 1); give this or "
+                    "pad.density", optional=True, positive=True),
+        "density": Key("float", None, "released top pad: its mass per volume of the pad's box (L x width x "
+                       "wall_thickness); give this or pad.mass", optional=True, positive=True),
+        "load": Key("float", 0.0, "released top pad: a constant force pushing it towards the bottom pad (its "
+                    "weight), along -z; acts with shear.gap = 'free'", low=0.0),
+        "damping": Key("float", 0.0, "released top pad: a drag on it, -damping x its velocity (e.g. a substrate's "
+                       "friction); 0: none", low=0.0),
     },
     "run": {
         "steps": Key("int", None, "total number of time steps (equilibration included); for a bridge, the "

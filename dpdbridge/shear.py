@@ -1,6 +1,11 @@
 """The bridge's shear protocol: where the top pad is at each step, when to sample, and the
 summary of each displacement u.
 
+``released``: the top pad is held at shear.u0 for run.equilibration steps (stage 0), then
+released (stage 1) as a rigid body (`PadBody`) for the rest of run.steps; every
+output.every-th step is sampled, with the pad's position and velocity and the contact
+lines of each sample, and there are no per-u summaries.
+
 ``steps`` (quasi-static): stage 0 equilibrates at u = 0 for run.equilibration steps and
 samples for shear.sampling steps; each later stage k moves the top pad by du at
 shear.move_velocity (rounded to whole sampling intervals, the velocity adjusted so the
@@ -34,6 +39,11 @@ class Protocol:
         self.u_end = shear_u_end(scene)
         self.dt = run["dt"]
         eq0 = run["equilibration"]
+        if self.mode == "released":
+            self.eq0 = eq0
+            self.total = run["steps"]
+            self.nstages = 2
+            return
         if self.mode == "ramp":
             self.v = sh["velocity"]
             self.eq0 = eq0
@@ -74,6 +84,9 @@ class Protocol:
         self.nstages = k_last + 1
 
     def describe(self):
+        if self.mode == "released":
+            return (f"released: the top pad held at u0 = {self.u_end:g} for {self.eq0} steps, then a free rigid body; "
+                    f"{self.total} steps")
         if self.mode == "ramp":
             return (f"shear: ramp of the top pad at v = {self.v:g} to u = {self.u_end:g} after {self.eq0} steps, "
                     f"samples binned by du = {self.du:g}; {self.total} steps")
@@ -83,12 +96,16 @@ class Protocol:
 
     def stage_of(self, step):
         """The stage that the step ending at `step` belongs to (step >= 1)."""
+        if self.mode == "released":
+            return int(step > self.eq0)
         if self.mode == "ramp":
             return int(math.floor(self.u(step) / self.du + 0.5))
         return int(np.searchsorted(self.end, step, side="left"))
 
     def u(self, step):
-        """Displacement of the top pad after `step` steps."""
+        """Displacement of the top pad after `step` steps (a released pad's while it is held)."""
+        if self.mode == "released":
+            return self.u_end
         if self.mode == "ramp":
             return min(max(step - self.eq0, 0) * self.v * self.dt, self.u_end)
         k = int(np.searchsorted(self.end, step, side="right"))
@@ -104,12 +121,16 @@ class Protocol:
     def is_sampling(self, step):
         if step % self.every:
             return False
+        if self.mode == "released":
+            return True
         if self.mode == "ramp":
             return step > self.eq0
         k = self.stage_of(step)
         return k < self.nstages and self.sample_start[k] < step <= self.end[k]
 
     def is_stage_end(self, step):
+        if self.mode == "released":
+            return False
         if self.mode == "ramp":
             return step > self.eq0 and (self.stage_of(step + self.every) != self.stage_of(step)
                                         or step + self.every > self.total)
@@ -133,15 +154,19 @@ class PadDrive:
     stage k and dz[k] what it moves during stage k's move phase (planned at the end of
     stage k - 1, stored as qs_pad_z / qs_pad_dz so that a resume moves it alike)."""
 
+    body = False     # a prescribed motion, not a body the fluid pushes
+
     def __init__(self, protocol, solid="top", free_gap=None):
         self.protocol = protocol
         self.solid = solid
         self.s = None                   # the solid's index in Walls, set by attach
-        self.base_lo = None
-        self.base_hi = None
         self.free_gap = free_gap        # None, or (compliance, load, max step)
         self.z_start = [0.0]
         self.dz = [0.0]
+
+    def u(self, step):
+        """The pad's x offset after `step` steps."""
+        return self.protocol.u(step)
 
     def z(self, step):
         """The pad's z offset after `step` steps (0 with a fixed gap)."""
@@ -172,24 +197,16 @@ class PadDrive:
         return self.protocol.describe()
 
     def attach(self, walls, st):
-        """Record the pad's bounds at u = 0 (the geometry's, also on a resume), put the pad
-        where the protocol has it at st.step and set its velocity for the coming step."""
-        if self.base_lo is None:
-            self.s = walls.index(self.solid)
-            self.base_lo = walls.solids[self.s].lo.copy()
-            self.base_hi = walls.solids[self.s].hi.copy()
+        """Put the pad where the protocol has it at st.step (also on a resume) and set its
+        velocity for the coming step."""
+        self.s = walls.index(self.solid)
         self._set(walls, st, st.step)
 
     def _set(self, walls, st, step):
-        s = self.s
         u, z = self.protocol.u(step), self.z(step)
-        sol = walls.solids[s]
-        sol.lo = self.base_lo + np.array([u, 0.0, z])
-        sol.hi = self.base_hi + np.array([u, 0.0, z])
-        walls.lo[s] = sol.lo
-        walls.hi[s] = sol.hi
+        walls.place(self.s, np.array([u, 0.0, z]))
         dt = self.protocol.dt
-        walls.set_velocity(s, st, [(self.protocol.u(step + 1) - u) / dt, 0.0, (self.z(step + 1) - z) / dt])
+        walls.set_velocity(self.s, st, [(self.protocol.u(step + 1) - u) / dt, 0.0, (self.z(step + 1) - z) / dt])
 
     def move(self, walls, st, dt):
         """The step st.step -> st.step + 1 has just drifted the fluid: move the pad with it."""
@@ -205,6 +222,82 @@ class PadDrive:
             if dz != 0.0:
                 p[:, 2] += dz
         self._set(walls, st, step + 1)
+
+
+class PadBody:
+    """The released top pad (shear.mode = 'released'): held at u0 during the protocol's
+    equilibration, then a rigid body of mass M, free along x (and z with a free gap),
+    under the fluid's force on it, -pad.load along z (free gap) and a drag -pad.damping V.
+    It is integrated with the fluid's step by velocity Verlet (its half-kicks beside the
+    fluid's, with the fluid's force at the same positions); the momentum the fluid gives it
+    in reflections and friction is added when it is given, so fluid and pad together
+    conserve momentum.  x: its offset from its place at u = 0; v: its velocity; f: the
+    fluid's force on it at the last evaluation."""
+
+    body = True
+
+    def __init__(self, protocol, mass, load, damping, free_z, solid="top"):
+        self.protocol = protocol
+        self.mass = float(mass)
+        self.load = float(load)
+        self.damping = float(damping)
+        self.free = np.array([True, False, bool(free_z)])
+        self.solid = solid
+        self.s = None
+        self.x = np.array([protocol.u_end, 0.0, 0.0])
+        self.v = np.zeros(3)
+        self.f = np.zeros(3)
+
+    def describe(self):
+        axes = "x and z" if self.free[2] else "x"
+        extra = "".join(f", {k} {v:g}" for k, v in (("load", self.load), ("damping", self.damping)) if v)
+        return (f"{self.protocol.describe()}; the pad: mass {self.mass:g}, free along {axes}{extra}")
+
+    def released(self, step):
+        return step >= self.protocol.eq0
+
+    def u(self, step):
+        return float(self.x[0])
+
+    def z(self, step):
+        return float(self.x[2])
+
+    def restore(self, x, v):
+        """A resumed run's pad position and velocity at its checkpoint."""
+        self.x = np.array(x, dtype=float)
+        self.v = np.array(v, dtype=float)
+
+    def attach(self, walls, st):
+        self.s = walls.index(self.solid)
+        walls.place(self.s, self.x)
+        walls.set_velocity(self.s, st, self.v)
+
+    def kick(self, st, dt):
+        """Half a step of the pad's acceleration (after release): the fluid's force, the
+        load and the drag."""
+        if not self.released(st.step):
+            return
+        a = (self.f - self.damping * self.v - np.array([0.0, 0.0, self.load])) / self.mass
+        self.v = np.where(self.free, self.v + 0.5 * dt * a, 0.0)
+
+    def take(self, impulse, step):
+        """Momentum the fluid has just given the pad (reflections, friction); a held pad
+        takes it without moving."""
+        if self.released(step):
+            self.v = np.where(self.free, self.v + np.asarray(impulse) / self.mass, 0.0)
+
+    def move(self, walls, st, dt):
+        """The step st.step -> st.step + 1 has just drifted the fluid: drift the pad too."""
+        sol = walls.solids[self.s]
+        if self.released(st.step):
+            shift = self.v * dt
+            self.x = self.x + shift
+            p = st.pos[sol.start:sol.stop]
+            if p.size:                       # the pad's wall particles move with it
+                p += shift
+                p[:, 0] %= walls.box[0]
+        walls.place(self.s, self.x)
+        walls.set_velocity(self.s, st, self.v)
 
 
 class BridgeProbe:
@@ -307,12 +400,30 @@ class Stages:
         nb = self.probe.edges.size - 1
         bins = {"bin_edges": self.probe.edges,
                 "bins": "x from the bottom pad's centre: it spans [-L/2, L/2], the top pad [u - L/2, u + L/2]"}
-        ts = [_Series("u", (), lambda sim: sim.protocol.u(sim.state.step)),
+        ts = [_Series("u", (), lambda sim: sim.pad_u()),
               _Series("gap", (), lambda sim: self.g["z_top"] + sim.pad_z() - self.g["z_bottom"]),
               _Series("stage", (), lambda sim: sim.protocol.stage_of(sim.state.step), dtype=np.int64),
               _Series("contact_density_bottom", (nb,), lambda sim: self.probe.profile(sim, "bottom", 0.0), bins),
               _Series("contact_density_top", (nb,), lambda sim: self.probe.profile(sim, "top", 0.0), bins)]
+        if self.protocol.mode == "released":
+            return ts + self._trajectory(), []
         return ts, [_Summary(*row) for row in SUMMARY]
+
+    def _trajectory(self):
+        """A released pad's per-sample state: its position and velocity (exact: a resume
+        continues from them), and the contact lines and wet lengths of each sample's
+        density profiles (noisy: one sample's layer; the analysis averages in time)."""
+        xyz = {"columns": list(XYZ)}
+
+        def lines(sim):
+            u = sim.pad_u()
+            return pad_lines(self.probe.profile(sim, "bottom", 0.0), self.probe.profile(sim, "top", 0.0),
+                             self.probe.edges, self.level, self.g["L"], u, self.g["confinement"])
+
+        return [_Series("pad_position", (3,), lambda sim: sim.walls.drive.x.copy(), xyz),
+                _Series("pad_velocity", (3,), lambda sim: sim.walls.drive.v.copy(), xyz),
+                _Series("contact_lines", (4,), lambda sim: lines(sim)[0], {"columns": list(CONTACT_LINES)}),
+                _Series("wet_length", (2,), lambda sim: lines(sim)[1], {"columns": list(PADS)})]
 
     def add(self, named):
         for k in STAGE_SERIES:

@@ -18,7 +18,8 @@ from .forcefield import Fluid, ForceField, State
 from .integrators import make_integrator
 from .neighbours import NeighbourList
 from .observables import SolidForce, make_observables
-from .solids import Walls
+from .smooth_walls import SmoothWalls
+from .solids import ParticleWalls
 from .wall_particles import static_density
 
 
@@ -96,25 +97,20 @@ class Simulation:
         self.periodic = np.array([True, True, True])
         self.volume = float(np.prod(self.box))
         if state is None:
-            state, solids = build.initial_state(scene, self.fluid.species, np.random.default_rng(run["seed"]))
+            state, bodies = build.initial_state(scene, self.fluid.species, np.random.default_rng(run["seed"]))
         else:
-            solids = [body for body, _ in geometry.solid_bodies(scene)]
-            for body in solids:
+            bodies = geometry.solid_bodies(scene)
+            for body, _ in bodies:
                 body.start, body.stop = layout[body.name]
         self.walls = None
         self.n_fluid = state.n
-        if solids:
-            self.n_fluid = solids[0].start
-            self.walls = Walls(solids, self.n_fluid, self.box, self.periodic)
-            if wall_density is None:
-                self.walls.rho_static = static_density(state.pos[self.n_fluid:], self.fluid, self.box, self.periodic,
-                                                       run["skin"])
-            else:
-                self.walls.rho_static = np.ascontiguousarray(wall_density)
+        if bodies:
+            self.n_fluid = bodies[0][0].start
+            self.walls = self._make_walls(bodies, state, wall_density)
         self.forcefield = ForceField(self.fluid, self.box, self.periodic, run["seed"], walls=self.walls)
         self.neighbours = NeighbourList(self.box, self.periodic, self.fluid.r_c, run["skin"],
                                         sweep=run["integrator"] == "shardlow" and self.fluid.thermostat,
-                                        solid_from=None if self.walls is None else self.n_fluid)
+                                        solid_from=None if self.walls is None else self.walls.solid_from)
         self.integrator = make_integrator(run["integrator"], self.forcefield, run["dt"], run["lambda"])
         self.observables = make_observables(scene)
         self.protocol = None
@@ -130,6 +126,22 @@ class Simulation:
         else:
             self.neighbours.build(list_reference)
             self.neighbours.update(state.pos)
+            self.forcefield.density(state, self.neighbours)
+        if self.walls is not None and self.walls.drive is not None and self.walls.drive.body:
+            self.walls.measure_pad(state, self.neighbours, self.forcefield, self.integrator)
+
+    def _make_walls(self, bodies, state, wall_density):
+        """The scene's wall model over its solids: smooth walls, or frozen wall particles
+        (whose wall-wall density is computed here, or given by a resumed run)."""
+        w = self.scene["walls"]
+        solids = [body for body, _ in bodies]
+        if w["model"] == "smooth":
+            return SmoothWalls(bodies, self.n_fluid, self.box, self.periodic, self.fluid, self.derived.solid_A,
+                               w["density"], w["friction"])
+        if wall_density is None:
+            wall_density = static_density(state.pos[self.n_fluid:], self.fluid, self.box, self.periodic,
+                                          self.scene["run"]["skin"])
+        return ParticleWalls(solids, self.n_fluid, self.box, self.periodic, wall_density)
 
     def _setup_bridge(self, state):
         scene = self.scene
@@ -139,7 +151,14 @@ class Simulation:
         probe = shear.BridgeProbe(scene, self.bridge)
         self.stages = shear.Stages(self.protocol, probe, self.bridge, 0.5 * scene["geometry"]["density"],
                                    sh["break_fraction"])
-        if sh["mode"] != "none":
+        if sh["mode"] == "released":
+            pad = scene["pad"]
+            g = self.bridge
+            width = scene["box"]["size"][1] if g["pad"] == "strip" else g["L"]
+            mass = pad["mass"] or pad["density"] * g["L"] * width * g["t"]
+            self.walls.drive = shear.PadBody(self.protocol, mass, pad["load"], pad["damping"], sh["gap"] == "free")
+            self.walls.drive.attach(self.walls, state)
+        elif sh["mode"] != "none":
             free = None
             if sh["gap"] == "free":
                 g = self.bridge
@@ -160,6 +179,11 @@ class Simulation:
         d = self.walls.drive if self.walls is not None else None
         return 0.0 if d is None else d.z(self.state.step)
 
+    def pad_u(self):
+        """The top pad's x offset now."""
+        d = self.walls.drive if self.walls is not None else None
+        return 0.0 if d is None else d.u(self.state.step)
+
     def total_steps(self):
         return shear.total_steps(self.scene, self.protocol)
 
@@ -171,7 +195,7 @@ class Simulation:
         walls, cal = self.derived.walls, self.derived.calibration or {}
         chemical = g["confinement"] == "chemical"
         return {"L": g["L"], "h": g["h"], "width": sc["box"]["size"][1] if g["pad"] == "strip" else None,
-                "pad": g["pad"], "confinement": g["confinement"],
+                "pad": g["pad"], "confinement": g["confinement"], "walls_model": sc["walls"]["model"],
                 "theta_bottom": walls["bottom"].theta, "theta_top": walls["top"].theta,
                 "theta_of": walls["bottom_of"].theta if chemical else None,
                 "A_sw_bottom": walls["bottom"].A_sw, "A_sw_top": walls["top"].A_sw,
@@ -180,7 +204,8 @@ class Simulation:
                 "surface_tension_err": cal.get("surface_tension_err"),
                 "liquid_density": sc["geometry"]["density"], "contact_level": self.stages.level,
                 "x_edges": self.stages.probe.edges.tolist(), "x_centre": g["x_centre"],
-                "z_bottom": g["z_bottom"], "z_top": g["z_top"], "u_end": self.protocol.u_end}
+                "z_bottom": g["z_bottom"], "z_top": g["z_top"], "u_end": self.protocol.u_end,
+                "pad_mass": self.walls.drive.mass if self.walls.drive is not None and self.walls.drive.body else None}
 
     def layout(self):
         """{solid name: (start, stop)}: where each solid's particles are (stored in the output)."""
@@ -219,7 +244,7 @@ class Simulation:
         sampling = self.is_sampling_step(nxt) and self.observables
         virial = np.zeros((self.state.n, 12)) if sampling and self.needs_virial else None
         if self.walls is not None:
-            self.walls.impulse = np.zeros((self.state.n, 3)) if sampling and self.needs_impulse else None
+            self.walls.record_impulses(bool(sampling and self.needs_impulse), self.state)
         stuck = self.integrator.step(self.state, self.neighbours, virial)
         self.check_health(stuck)
         if self.walls is not None and not sampling and nxt % self.scene["output"]["every"] == 0:
@@ -244,8 +269,20 @@ class Simulation:
         return values
 
     def restore_stage(self, h5):
-        """After a resume: re-add the samples of the unfinished stage from the output."""
+        """After a resume: re-add the samples of the unfinished stage from the output (a
+        released pad: its position and velocity at the checkpoint)."""
         if self.stages is None:
+            return
+        drive = self.walls.drive
+        if drive is not None and drive.body:
+            st_x, x = output.read_observable(h5, "pad_position")
+            st_v, v = output.read_observable(h5, "pad_velocity")
+            k = int(np.searchsorted(st_x, self.state.step))
+            if k < st_x.size and st_x[k] == self.state.step:
+                drive.restore(x[k], v[k])
+                drive.attach(self.walls, self.state)
+                self.forcefield.density(self.state, self.neighbours)   # the fields of the pad where it is
+                self.walls.measure_pad(self.state, self.neighbours, self.forcefield, self.integrator)
             return
         names = shear.STAGE_SERIES
         steps = output.read_observable(h5, "u")[0]
@@ -255,7 +292,6 @@ class Simulation:
         data = {k: output.read_observable(h5, k)[1][rows] for k in names}
         for r in range(rows.size):
             self.stages.add({k: data[k][r] for k in names})
-        drive = self.walls.drive
         if drive is not None and drive.free_gap is not None:
             drive.restore(output.read_observable(h5, "qs_pad_z")[1], output.read_observable(h5, "qs_pad_dz")[1])
             drive.attach(self.walls, self.state)
@@ -356,7 +392,7 @@ def run(scene, path, total_steps=None, resume=False, log=None, on_step=None, sto
         total_steps = total_steps or sim.total_steps()
         series = [(o.name, o.shape(sim), o.dtype, o.labels(sim)) for o in sim.observables]
         extra = {"n_fluid": sim.n_fluid, "solids": sim.layout(), "derived": sim.derived.to_json()}
-        if sim.walls is not None:
+        if isinstance(sim.walls, ParticleWalls):
             extra["wall_density"] = sim.walls.rho_static
         if sim.protocol is not None:
             extra["bridge"] = sim.bridge_parameters()

@@ -1,19 +1,22 @@
-"""Solid walls: frozen wall particles plus a bounce-back reflection at each solid's surface.
+"""Solid walls: what every wall model shares (the solids' boxes, their motion, the
+reflection at their faces, the momentum they take), and the particle-wall model.
 
 A solid is an axis-aligned box (a half-space is a box that spans the periodic box along
-two axes).  It is filled with wall particles cut from an equilibrated, periodic liquid
-sample at the liquid's density, then frozen, so that its surface has no artificial
-layering (`dpdbridge.wall_particles`).  Wall particles are stored after the fluid particles
+two axes).  A fluid particle that ends a drift inside a solid is reflected back across
+the nearest face of that solid: with bounce-back (particle walls: v -> 2 V - v, a rough
+face) or specular (smooth walls: only the normal component, v_n -> 2 V_n - v_n, so a flat
+face exerts no tangential force), V the solid's velocity; the momentum it gives the solid
+counts in the solid's force.  `Walls.place` moves a solid (the driven top pad).
+
+Particle walls (`ParticleWalls`): each solid is filled with wall particles cut from an
+equilibrated, periodic liquid sample at the liquid's density, then frozen
+(`dpdbridge.wall_particles`).  Wall particles are stored after the fluid particles
 (indices solid_from..n-1), are never integrated, are never paired with each other (the
 neighbour list leaves such pairs out) and count in the fluid's local density with the
 same kernel; the part of their own density that comes from other wall particles does not
 change (solids are rigid and never come within r_d of each other) and is computed once.
-
-A fluid particle that ends a drift inside a solid is reflected back across the nearest
-face of that solid, with its velocity bounced back in the solid's frame, v -> 2 V - v;
-the momentum it gives the solid, 2 (v - V), counts in the solid's force.  A moving solid
-(the driven top pad) carries its velocity V in its wall particles, so the dissipative
-force and the thermostat see it.
+A moving solid carries its velocity V in its wall particles, so the dissipative force
+and the thermostat see it.  Smooth walls: `dpdbridge.smooth_walls`.
 
 A scene without solids builds no Walls object and runs none of this code.
 """
@@ -34,12 +37,20 @@ def _inside(pos, i, lo, hi, faces, s):
 
 
 @njit(cache=True)
-def _reflect(pos, vel, n_fluid, lo, hi, faces, svel, box, periodic, momentum):
-    """Bounce back every fluid particle inside a solid; returns how many are still inside
-    one afterwards (0 unless a particle jumped deep into a solid or into a corner).
+def _reflect(pos, vel, n_fluid, lo, hi, faces, svel, box, periodic, momentum, specular, force, dt):
+    """Reflect every fluid particle inside a solid across its nearest face (bounce-back,
+    or specular: the normal velocity only); returns how many are still inside one
+    afterwards (0 unless a particle jumped deep into a solid or into a corner).
 
     lo, hi [ns, 3]; faces [ns, 6] (True where the face lo_d / hi_d is a real surface);
     svel [ns, 3] solid velocities; momentum [ns, 3] accumulates what the solids receive.
+
+    A specular reflection also corrects the normal velocity for the force during the
+    step, force [n, 3] (unit masses, the force of the step's first half-kick): velocity
+    Verlet's half-kicks, flipped with the velocity, would otherwise cancel, where over the
+    step the force acts for t* before the hit and dt - t* after it; the difference,
+    F (dt - 2 t*), is a zero-mean error of O(F dt) at every hit whose sum makes the energy
+    wander as dt, not dt^2.  t* is when the step's straight drift crossed the face.
     """
     ns = lo.shape[0]
     stuck = 0
@@ -67,11 +78,20 @@ def _reflect(pos, vel, n_fluid, lo, hi, faces, svel, box, periodic, momentum):
                 x -= box[bd] * np.floor(x / box[bd])
                 if x >= box[bd]:
                     x -= box[bd]
+            if specular:
+                # the drift went from pos - vel dt, outside, to the face at t*, then inside
+                depth = best if side == 0 else -best
+                rel = vel[i, bd] - svel[s, bd]
+                t_hit = dt - depth / rel if rel != 0.0 else 0.5 * dt
+                v_new = 2.0 * svel[s, bd] - vel[i, bd] + force[i, bd] * (dt - 2.0 * min(max(t_hit, 0.0), dt))
+                momentum[s, bd] += vel[i, bd] - v_new
+                vel[i, bd] = v_new
+            else:
+                for d in range(3):
+                    v_new = 2.0 * svel[s, d] - vel[i, d]
+                    momentum[s, d] += vel[i, d] - v_new
+                    vel[i, d] = v_new
             pos[i, bd] = x
-            for d in range(3):
-                v_new = 2.0 * svel[s, d] - vel[i, d]
-                momentum[s, d] += vel[i, d] - v_new
-                vel[i, d] = v_new
     for i in range(n_fluid):
         for s in range(ns):
             if _inside(pos, i, lo, hi, faces, s):
@@ -80,10 +100,14 @@ def _reflect(pos, vel, n_fluid, lo, hi, faces, svel, box, periodic, momentum):
 
 
 class Walls:
-    """The solids of a run and what they need each step.
+    """The solids of a run and what every wall model does with them each step.
 
-    solids : list of Solid, whose particles are stored after the n_fluid fluid particles
+    solids : list of geometry.Solid; their wall particles (if the model has any) are
+    stored after the n_fluid fluid particles
     """
+
+    specular = False
+    solid_from = None       # the index of the first wall particle, for models that have them
 
     def __init__(self, solids, n_fluid, box, periodic):
         self.solids = solids
@@ -97,15 +121,84 @@ class Walls:
                 self.faces[s, 2 * d] = self.faces[s, 2 * d + 1] = not sol.spans[d]
         self.momentum = np.zeros((ns, 3))   # reflection momentum since the last sample
         self.momentum_steps = 0
-        self.impulse = None                 # [n, 3] thermostat impulses on a sampling step
-        self.rho_static = None
-        self.drive = None                   # a driven solid's motion (issue 4), or None
-        self._sync()
+        self.drive = None                   # a driven solid's motion (shear.PadDrive), or None
+        self.base_lo = np.array([s.lo for s in solids], dtype=np.float64).reshape(-1, 3)
+        self.base_hi = np.array([s.hi for s in solids], dtype=np.float64).reshape(-1, 3)
+        self.lo, self.hi = self.base_lo.copy(), self.base_hi.copy()
+        self.svel = np.array([s.velocity for s in solids], dtype=np.float64).reshape(-1, 3)
 
-    def _sync(self):
-        self.lo = np.array([s.lo for s in self.solids], dtype=np.float64).reshape(-1, 3)
-        self.hi = np.array([s.hi for s in self.solids], dtype=np.float64).reshape(-1, 3)
-        self.svel = np.array([s.velocity for s in self.solids], dtype=np.float64).reshape(-1, 3)
+    def after_drift(self, st, dt):
+        """Move driven solids over the step just drifted, then reflect the fluid; a
+        released pad takes the momentum of its reflections."""
+        body = self.drive is not None and self.drive.body
+        if self.drive is not None:
+            self.drive.move(self, st, dt)
+        before = self.momentum[self.drive.s].copy() if body else None
+        stuck = _reflect(st.pos, st.vel, self.n_fluid, self.lo, self.hi, self.faces, self.svel, self.box,
+                         self.periodic, self.momentum, self.specular, st.force, dt)
+        self.momentum_steps += 1
+        if body:
+            self.drive.take(self.momentum[self.drive.s] - before, st.step)
+        return stuck
+
+    def before_drift(self, st, dt, key):
+        """What the walls do to the fluid before the drift (a friction), then a released
+        pad's first half-kick."""
+        self.exchange(st, dt, key)
+        if self.drive is not None and self.drive.body:
+            self.drive.kick(st, dt)
+
+    def after_forces(self, st, nl, ff, integrator):
+        """After a force evaluation: a released pad's force and its second half-kick."""
+        if self.drive is not None and self.drive.body:
+            self.measure_pad(st, nl, ff, integrator)
+            self.drive.kick(st, integrator.dt)
+            self.set_velocity(self.drive.s, st, self.drive.v)   # what the next step's friction sees
+
+    def measure_pad(self, st, nl, ff, integrator):
+        """A released pad's force at the current positions (the start or resume of a run)."""
+        self.drive.f = self.pad_force(st, nl, ff, integrator, self.drive.s)
+
+    def index(self, name):
+        return [s.name for s in self.solids].index(name)
+
+    def place(self, s, offset):
+        """Put solid s at its position at u = 0 plus offset [3]."""
+        self.lo[s] = self.base_lo[s] + offset
+        self.hi[s] = self.base_hi[s] + offset
+        self.solids[s].lo, self.solids[s].hi = self.lo[s].copy(), self.hi[s].copy()
+
+    def set_velocity(self, s, st, v):
+        sol = self.solids[s]
+        sol.velocity = np.asarray(v, dtype=float)
+        st.vel[sol.start:sol.stop] = sol.velocity
+        self.svel[s] = sol.velocity
+
+    def add_density(self, st, rho):
+        """Add the walls' part of the fluid's local density to rho (the density pass)."""
+
+    def add_forces(self, st):
+        """Add the walls' forces that the pair forces do not hold to st.force."""
+
+    def exchange(self, st, dt, key):
+        """The momentum the walls exchange with the fluid before the drift, beyond the
+        force: a smooth wall's friction; the thermostat sweep's impulses on a released
+        pad's wall particles."""
+
+    def record_impulses(self, on, st):
+        """Keep (on) or not the impulses the solids take from the fluid's thermostat or
+        friction over the coming step (a sampling step of their force)."""
+
+
+class ParticleWalls(Walls):
+    """Frozen wall particles (see the module docstring); rho_static [n_walls] is the
+    wall-wall part of their local density, fixed."""
+
+    def __init__(self, solids, n_fluid, box, periodic, rho_static):
+        super().__init__(solids, n_fluid, box, periodic)
+        self.solid_from = self.n_fluid
+        self.rho_static = np.ascontiguousarray(rho_static)
+        self.impulse = None                 # [n, 3] thermostat impulses on a sampling step
 
     def describe(self):
         names = ", ".join(f"{s.name} ({s.stop - s.start} wall particles)" for s in self.solids)
@@ -114,29 +207,29 @@ class Walls:
             out.append(self.drive.describe())
         return out
 
-    def after_drift(self, st, dt):
-        """Move driven solids over the step just drifted, then reflect the fluid."""
-        if self.drive is not None:
-            self.drive.move(self, st, dt)
-        stuck = _reflect(st.pos, st.vel, self.n_fluid, self.lo, self.hi, self.faces, self.svel, self.box,
-                         self.periodic, self.momentum)
-        self.momentum_steps += 1
-        return stuck
+    def add_density(self, st, rho):
+        if rho is not None:  # wall rows list only fluid neighbours: add the wall-wall part
+            rho[self.n_fluid:] += self.rho_static
 
-    def index(self, name):
-        return [s.name for s in self.solids].index(name)
+    def record_impulses(self, on, st):
+        # a released pad takes its thermostat impulses every step
+        on = on or (self.drive is not None and self.drive.body)
+        self.impulse = np.zeros((st.n, 3)) if on else None
 
-    def set_velocity(self, s, st, v):
+    def exchange(self, st, dt, key):
+        if self.drive is not None and self.drive.body and self.impulse is not None:
+            sol = self.solids[self.drive.s]
+            self.drive.take(self.impulse[sol.start:sol.stop].sum(axis=0), st.step)
+
+    def pad_force(self, st, nl, ff, integrator, s):
+        """The pair force of the fluid on solid s now (a released pad's: the conservative
+        and, with MVV, the thermostat's pair forces on its wall particles)."""
+        fc, ft = self._row_forces(st, nl, ff, integrator)
         sol = self.solids[s]
-        sol.velocity = np.asarray(v, dtype=float)
-        st.vel[sol.start:sol.stop] = sol.velocity
-        self.svel[s] = sol.velocity
+        a, b = sol.start - self.n_fluid, sol.stop - self.n_fluid
+        return fc[a:b].sum(axis=0) + ft[a:b].sum(axis=0)
 
-    def forces(self, st, nl, ff, integrator):
-        """{name: (full [3], conservative [3])}: the force of the fluid on each solid on
-        this (sampling) step: pair forces (with the thermostat's pair forces as the
-        integrator evaluates them), the thermostat's impulses over dt, and the mean
-        reflection momentum per unit time since the last sample."""
+    def _row_forces(self, st, nl, ff, integrator):
         f = ff.fluid
         nw = st.n - self.n_fluid
         fc = np.empty((nw, 3))
@@ -144,6 +237,14 @@ class Walls:
         thermo, vel = integrator.pair_thermostat(st)
         kernels.rows_force_split(self.n_fluid, st.pos, vel, st.species, st.tag, nl.count, nl.index, ff.box,
                                  ff.half, ff.A, f.r_c, st.rho, f.B, f.r_d, thermo, ff.key, st.step, fc, ft)
+        return fc, ft
+
+    def forces(self, st, nl, ff, integrator):
+        """{name: (full [3], conservative [3])}: the force of the fluid on each solid on
+        this (sampling) step: pair forces (with the thermostat's pair forces as the
+        integrator evaluates them), the thermostat's impulses over dt, and the mean
+        reflection momentum per unit time since the last sample."""
+        fc, ft = self._row_forces(st, nl, ff, integrator)
         dt = integrator.dt
         refl = self.momentum / max(self.momentum_steps, 1) / dt
         out = {}
@@ -157,4 +258,3 @@ class Walls:
         self.momentum[:] = 0.0
         self.momentum_steps = 0
         return out
-

@@ -1,5 +1,6 @@
 """Hard cases of the field on small systems with fixed seeds: each runs cleanly, or stops
-with a clear message; never a silent NaN (issue 7)."""
+with a clear message; never a silent NaN.  Smooth walls (the default) unless a test says
+otherwise; the cases that stress the walls run on both wall models."""
 
 import numpy as np
 import pytest
@@ -9,7 +10,7 @@ from dpdbridge.contact import pad_lines
 from dpdbridge.errors import RunError
 from dpdbridge.simulation import Simulation
 
-from test_walls import BRIDGE, DROPLET, fluid_inside
+from test_walls import BRIDGE, DROPLET, MODELS, fluid_inside
 
 
 def run_steps(text, n, *overrides):
@@ -24,11 +25,12 @@ def fluid_temperature(sim):
     return float((v * v).sum() / (3 * v.shape[0] - 3))
 
 
-@pytest.mark.parametrize("a_sw", [-80.0, -40.0, -5.0])
-def test_complete_wetting_and_strongly_non_wetting_walls_run_cleanly(a_sw):
-    """A_sw twice the liquid's own attraction (a dense adsorbed layer), the liquid's own,
-    and a nearly inert wall (the droplet beads up, theta > 150 deg)."""
-    sim = run_steps(DROPLET, 400, f"wetting.A_sw={a_sw}")
+@pytest.mark.parametrize("model", ["smooth", "particles"])
+@pytest.mark.parametrize("a_sw", [-100.0, -40.0, -5.0])
+def test_complete_wetting_and_strongly_non_wetting_walls_run_cleanly(a_sw, model):
+    """A film (a dense adsorbed layer), the liquid's own attraction, and a nearly inert
+    wall (the droplet beads up, theta > 150 deg)."""
+    sim = run_steps(DROPLET, 400, f"wetting.A_sw={a_sw}", f"walls.model={model!r}")
     assert fluid_inside(sim) == 0
     assert abs(fluid_temperature(sim) - 1.0) < 0.1
     assert np.all(np.isfinite(sim.state.force))
@@ -41,16 +43,18 @@ def test_a_thin_gap_runs_and_a_too_thin_one_is_refused():
         scenes.parse(BRIDGE, overrides=["geometry.h=1.9"])
 
 
+@pytest.mark.parametrize("model", MODELS)
 @pytest.mark.parametrize("dt", [0.02, 0.03])
-def test_larger_time_steps_stay_stable_with_walls(dt):
-    sim = run_steps(BRIDGE, int(6 / dt), f"run.dt={dt}", "shear.mode='none'", "run.steps=1000")
+def test_larger_time_steps_stay_stable_with_walls(dt, model):
+    sim = run_steps(BRIDGE, int(6 / dt), f"run.dt={dt}", "shear.mode='none'", "run.steps=1000", *MODELS[model])
     assert fluid_inside(sim) == 0
     assert abs(fluid_temperature(sim) - 1.0) < 0.06
 
 
-def test_a_time_step_that_breaks_is_detected_with_walls():
+@pytest.mark.parametrize("model", MODELS)
+def test_a_time_step_that_breaks_is_detected_with_walls(model):
     with pytest.raises(RunError, match=r"step \d+: .*reduce run.dt"):
-        run_steps(BRIDGE, 300, "run.dt=0.08", "shear.mode='none'", "run.steps=1000")
+        run_steps(BRIDGE, 300, "run.dt=0.08", "shear.mode='none'", "run.steps=1000", *MODELS[model])
 
 
 @pytest.mark.parametrize("integrator", ["shardlow", "mvv"])
@@ -83,7 +87,7 @@ def test_chemical_confinement_sheared_towards_overflow_runs_cleanly():
     enters the plates, and the contact lines are tracked beyond the pads."""
     sim = run_steps(BRIDGE, 0, "geometry.confinement='chemical'", "wetting.theta_of=120.0",
                     "shear.move_velocity=1.0")
-    assert len({int(s) for s in sim.state.species[sim.n_fluid:]}) == 4  # bottom, top and both surroundings
+    assert sim.walls.r_amp.size == 4      # each plate at theta_of, and its pad region
     worst = 0
     while sim.state.step < sim.total_steps():
         sim.advance(50)
@@ -99,9 +103,10 @@ def test_momentum_is_conserved_to_round_off_without_walls(small_sim):
     assert np.abs(sim.state.vel.sum(axis=0) - p0).max() < 1e-9
 
 
-def test_no_particle_leaks_through_walls_in_a_long_hot_run():
+@pytest.mark.parametrize("model", ["smooth", "particles"])
+def test_no_particle_leaks_through_walls_in_a_long_hot_run(model):
     sim = Simulation(scenes.parse(DROPLET, overrides=["fluid.kT=1.5", "run.temperature_tolerance=0.5",
-                                                      "run.steps=3000"]))
+                                                      "run.steps=3000", f"walls.model={model!r}"]))
     worst = 0
     for _ in range(30):
         sim.advance(50)

@@ -43,10 +43,12 @@ def test_fit_table_pools_angles_that_fall_into_their_weighted_mean():
 def test_a_table_round_trips(tmp_path):
     liquid = {"A": -40.0, "B": 25.0, "r_c": 1.0, "r_d": 0.75, "gamma": 4.5, "kT": 1.0, "density_kernel": "warren"}
     p = tmp_path / "t.toml"
-    p.write_text(calibration.dumps([-34.0, -28.0, -20.0], [53.5, 93.4, 129.4], [1.6, 1.3, 1.7], liquid,
-                                   (7.5, 0.08, "slab"), "dpdbridge calibrate --out t.toml"))
+    p.write_text(calibration.dumps({"A_sw": [-34.0, -28.0, -20.0], "theta": [53.5, 93.4, 129.4],
+                                    "theta_err": [1.6, 1.3, 1.7], "method": ["droplet", "droplet", "young"]},
+                                   liquid, {"model": "smooth", "density": 2.0}, (7.5, 0.08, "slab"),
+                                   "dpdbridge calibrate --out t.toml"))
     t = calibration.load(str(p))
-    assert t.theta_range == (53.5, 129.4)
+    assert t.theta_range == (53.5, 129.4) and t.walls == {"model": "smooth", "density": 2.0}
     assert t.surface_tension == 7.5 and t.command.startswith("dpdbridge calibrate")
     assert t.a_sw(93.4) == pytest.approx(-28.0)
     assert np.isnan(t.theta_of(-10.0))

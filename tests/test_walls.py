@@ -1,4 +1,6 @@
-"""Solids: frozen wall particles, bounce-back, forces on solids, and their place in a run."""
+"""Solids in a run, for both wall models (smooth, the default, and frozen particles):
+reflections, forces on solids, the bridge's protocol; and what is particular to particle
+walls (their particles, their density).  Smooth walls have tests/test_smooth_walls.py."""
 
 import numpy as np
 import pytest
@@ -30,8 +32,8 @@ kind = "bridge"
 L = 12.0
 h = 3.0
 [wetting]
-A_sw_bottom = -36.0
-A_sw_top = -41.0
+A_sw_bottom = -50.0
+A_sw_top = -55.0
 [shear]
 du = 1.0
 u_end = 2.0
@@ -47,6 +49,12 @@ observables = ["temperature"]
 """
 
 
+# particle walls, with about the angles the smooth walls' amplitudes above give
+PARTICLES = ["walls.model='particles'"]
+PARTICLE_BRIDGE = PARTICLES + ["wetting.A_sw_bottom=-36.0", "wetting.A_sw_top=-41.0"]
+MODELS = {"smooth": [], "particles": PARTICLE_BRIDGE}
+
+
 def sim_of(text, *overrides):
     return Simulation(scenes.parse(text, overrides=list(overrides)))
 
@@ -57,7 +65,7 @@ def fluid_inside(sim):
 
 
 def test_wall_pairs_are_never_listed_and_walls_never_move():
-    sim = sim_of(DROPLET)
+    sim = sim_of(DROPLET, *PARTICLES)
     nf, nl = sim.n_fluid, sim.neighbours
     walls0 = sim.state.pos[nf:].copy()
     rows = [nl.index[i, :nl.count[i]] for i in range(nf, sim.state.n)]
@@ -75,7 +83,7 @@ def test_walls_count_in_the_local_density(small_sim):
     bulk = small_sim("box.size=[6.0, 6.0, 6.0]")
     bulk.advance(200)
     rho_bulk = bulk.state.rho.mean()   # about 2.6 at number density 6.05: the liquid has a correlation hole
-    sim = sim_of(DROPLET)
+    sim = sim_of(DROPLET, *PARTICLES)
     sim.advance(200)
     w = sim.walls
     deep = np.abs(sim.state.pos[sim.n_fluid:, 2] - 0.5) < 0.1
@@ -90,10 +98,11 @@ def test_walls_count_in_the_local_density(small_sim):
     assert near.size and rho[near].mean() > 0.8 * rho_bulk
 
 
+@pytest.mark.parametrize("model", MODELS)
 @pytest.mark.parametrize("integrator", ["shardlow", "mvv"])
-def test_no_fluid_inside_a_solid_hot_and_with_a_moving_pad(integrator):
+def test_no_fluid_inside_a_solid_hot_and_with_a_moving_pad(integrator, model):
     sim = sim_of(BRIDGE, "fluid.kT=2.0", "run.temperature_tolerance=0.5", f"run.integrator={integrator!r}",
-                 "shear.move_velocity=2.0")
+                 "shear.move_velocity=2.0", *MODELS[model])
     worst = 0
     for _ in range(80):
         sim.advance(10)
@@ -108,7 +117,8 @@ def test_reflection_bounces_back_in_the_solid_frame():
     w.svel[0] = [0.5, 0.0, 0.0]
     pos = np.array([[1.0, 1.0, 0.9], [5.0, 5.0, 5.0]])
     vel = np.array([[0.2, 0.1, -1.0], [0.0, 0.0, 0.0]])
-    stuck = solids._reflect(pos, vel, 1, w.lo, w.hi, w.faces, w.svel, w.box, w.periodic, w.momentum)
+    stuck = solids._reflect(pos, vel, 1, w.lo, w.hi, w.faces, w.svel, w.box, w.periodic, w.momentum, False,
+                            np.zeros((2, 3)), 0.01)
     assert stuck == 0
     assert pos[0] == pytest.approx([1.0, 1.0, 1.1])       # mirrored across the nearest face, z = 1
     assert vel[0] == pytest.approx([0.8, -0.1, 1.0])      # v -> 2 V - v
@@ -118,8 +128,8 @@ def test_reflection_bounces_back_in_the_solid_frame():
 def test_momentum_given_to_the_fluid_is_what_the_solid_takes():
     """Sampling the solid's full force every step, the fluid's momentum change equals minus
     the impulse the wall took (pair forces, thermostat, reflections), up to velocity
-    Verlet's half-kick at either end."""
-    sim = sim_of(DROPLET, "output.every=1", "output.checkpoint=100")
+    Verlet's half-kick at either end.  (Smooth walls: tests/test_smooth_walls.py.)"""
+    sim = sim_of(DROPLET, "output.every=1", "output.checkpoint=100", *PARTICLES)
     nf = sim.n_fluid
     f_start = sim.state.force[nf:].sum(axis=0)
     p0 = sim.state.vel[:nf].sum(axis=0)
@@ -172,16 +182,16 @@ def _final(path):
     return frame, qs, forces
 
 
-def _assert_resume_is_the_straight_run(text, stop, tmp_path):
+def _assert_resume_is_the_straight_run(text, stop, tmp_path, overrides=()):
     """Run the scene straight, and stopped at `stop` then resumed: the final frames, every
     frame written, the per-u summaries and the force series must be identical.  Returns
     the straight run."""
-    scene = scenes.parse(text)
+    scene = scenes.parse(text, overrides=list(overrides))
     a, b = tmp_path / "a.h5", tmp_path / "b.h5"
     simulation.run(scene, a)
     total = simulation.Simulation(scene).total_steps()
     assert 0 < stop < total
-    simulation.run(scenes.parse(text, overrides=[("run", "steps", stop)]), b)
+    simulation.run(scenes.parse(text, overrides=list(overrides) + [("run", "steps", stop)]), b)
     simulation.run(scene, b, resume=True)
     fa, qa, xa = _final(a)
     fb, qb, xb = _final(b)
@@ -194,11 +204,12 @@ def _assert_resume_is_the_straight_run(text, stop, tmp_path):
     return a
 
 
-def test_resume_mid_protocol_is_the_straight_run(tmp_path):
+@pytest.mark.parametrize("model", MODELS)
+def test_resume_mid_protocol_is_the_straight_run(tmp_path, model):
     stop = 700                                   # inside stage 1's sampling window
     assert 600 < stop
     done = _assert_resume_is_the_straight_run(BRIDGE.replace("checkpoint = 100", "checkpoint = 100\nframes_every = 50"),
-                                              stop, tmp_path)
+                                              stop, tmp_path, MODELS[model])
     # a finished protocol is not lengthened by --steps: the message says what would
     total = simulation.Simulation(scenes.parse(BRIDGE)).total_steps()
     messages = []
@@ -208,21 +219,25 @@ def test_resume_mid_protocol_is_the_straight_run(tmp_path):
                         f"{total}; to shear further, change shear.u_end in a new run"]
 
 
-def test_contact_lines_start_at_the_pad_edges_and_force_restores(tmp_path):
+@pytest.mark.parametrize("model", MODELS)
+def test_contact_lines_start_at_the_pad_edges_and_force_restores(tmp_path, model):
     """At u = 0 the contact lines are at the pad edges (within two bins) and the mean
     lateral force is zero within 3 standard errors; at u = h/2 it opposes u."""
     from analysis.blocking import block_average
 
     text = BRIDGE.replace("sampling = 200", "sampling = 2000").replace("du = 1.0", "du = 1.5").replace(
         "u_end = 2.0", "u_end = 1.5")
+    if model == "smooth":   # its force's error is 10x smaller: it sees the block's relaxation into a bridge
+        text = text.replace("equilibration = 200", "equilibration = 1000")
     path = tmp_path / "b.h5"
-    simulation.run(scenes.parse(text), path)
+    simulation.run(scenes.parse(text, overrides=MODELS[model]), path)
     from dpdbridge import output
+    force = "force_{}_conservative" if model == "smooth" else "force_{}"    # analysis.bridge's F
     with output.open_run(path) as h5:
         o = h5["series"]
         stage = o["stage"]["value"][:]
-        ft = o["force_top"]["value"][:, 0]
-        fb = o["force_bottom"]["value"][:, 0]
+        ft = o[force.format("top")]["value"][:, 0]
+        fb = o[force.format("bottom")]["value"][:, 0]
         cl = o["qs_contact_lines"]["value"][:]
     anti = 0.5 * (ft - fb)
     at0 = block_average(anti[stage == 0])
@@ -255,20 +270,22 @@ def test_a_bridge_pulled_past_its_pad_breaks_cleanly(tmp_path):
     ("geometry.width=5.0", "Ly = 4"),
     ("box.size=[16.0, 4.0, 11.0]", "too short for the pads and the shear"),
     ("shear.sampling=205", "shear.sampling: must be a multiple of output.every"),
-    ("output.observables=['pressure_tensor']", "need(s) a box filled with fluid"),
+    ("output.observables=['pressure_tensor']", "need(s) a box filled with fluid (or smooth walls"),
 ])
 def test_bad_bridge_scenes(override, words):
     with pytest.raises(scenes.SceneError, match=words.replace("(", r"\(").replace(")", r"\)").replace("[", r"\[")):
-        scenes.parse(BRIDGE, overrides=[override])
+        scenes.parse(BRIDGE, overrides=PARTICLES + [override])
 
 
 def test_theta_outside_the_table_names_the_range(tmp_path):
     from dpdbridge import calibration
 
     table = tmp_path / "t.toml"
-    table.write_text(calibration.dumps([-40.0, -30.0, -20.0], [30.0, 80.0, 140.0], [1.0, 1.0, 1.0],
+    table.write_text(calibration.dumps({"A_sw": [-40.0, -30.0, -20.0], "theta": [30.0, 80.0, 140.0],
+                                        "theta_err": [1.0, 1.0, 1.0]},
                                        {"A": -40.0, "B": 25.0, "r_c": 1.0, "r_d": 0.75, "gamma": 4.5, "kT": 1.0,
-                                        "density_kernel": "warren", "density": 6.05}, (7.5, 0.1, "test"), "test"))
+                                        "density_kernel": "warren", "density": 6.05},
+                                       {"model": "smooth", "density": 2.0}, (7.5, 0.1, "test"), "test"))
     ok = derived.resolve(scenes.parse(BRIDGE, overrides=[f"wetting.calibration={str(table)!r}",
                                                          "wetting.theta_bottom=80", "wetting.theta_top=30"]))
     assert ok.solid_A["bottom"] == pytest.approx(-30.0) and ok.walls["bottom"].theta == 80.0
@@ -282,15 +299,20 @@ def test_theta_outside_the_table_names_the_range(tmp_path):
                                                         "wetting.theta_bottom=80", "fluid.A=-30.0"]))
 
 
-def test_the_shipped_calibration_is_monotone_and_matches_the_default_liquid():
+@pytest.mark.parametrize("model, low, high", [("smooth", 0.0, 150.0), ("particles", 60.0, 125.0)])
+def test_the_shipped_calibration_is_monotone_and_matches_the_default_liquid(model, low, high):
+    """Each wall model's shipped table fits the default liquid and its walls; the smooth
+    walls' table spans complete wetting (theta = 0) to at least 150 degrees."""
     from dpdbridge import calibration
 
-    t = calibration.load("default")
+    t = calibration.load(model)
     order = np.argsort(t.A_sw)
     assert np.all(np.diff(t.theta[order]) > 0)
     lo, hi = t.theta_range
-    assert lo < 60 and hi > 125
-    t.check_liquid(scenes.parse("[box]\nsize = [5.0, 5.0, 5.0]\n[run]\nsteps = 10\n")["fluid"])
+    assert lo <= low and hi >= high
+    default = scenes.parse(DROPLET, overrides=[f"walls.model={model!r}"])
+    t.check_liquid(default["fluid"])
+    t.check_walls(default["walls"])
     assert np.isfinite(t.surface_tension) and t.surface_tension_err > 0
     # the interpolant passes through the points and its inverse goes back
     for a, th in zip(t.A_sw, t.theta):

@@ -1,10 +1,14 @@
-"""``dpdbridge calibrate``: measure theta(A_sw) with a sweep of droplet runs.
+"""``dpdbridge calibrate``: measure theta(A_sw) of a wall model and write its table.
 
-Each A_sw is one run of the droplet scene (the shipped ``droplet.toml`` by default) in
-its own process, one thread each, several at a time; a run that exists is resumed (or
-skipped when finished), so an interrupted sweep continues where it stopped.  Each run is
-analysed with `analysis.droplet`, and the table (calibration.dumps) and a PNG of theta
-against A_sw with the monotone PCHIP interpolant are written.
+Droplet route: each A_sw (``--A-sw``) is run twice with the droplet scene (the shipped
+``droplet.toml`` by default), spreading from a steep cap (``--spread-from``, the advancing
+angle) and retracting from a flat one (``--retract-from``, the receding angle); an ideal
+wall gives both the same angle.  Young route (``--young``, for angles too low for a
+droplet to reach in a run): each A_sw is a pair of slit runs (the shipped ``slit.toml``),
+a film on one wall and films on both, whose surface excesses give cos theta through
+Young's equation (`analysis.slit`; needs the liquid's ``--surface-tension``).  All runs go
+through one sweep (dpdbridge.commands.sweep: parallel, resumable, with progress); the
+table (calibration.dumps) and a PNG of theta against A_sw are written.
 """
 
 import shlex
@@ -14,89 +18,165 @@ from pathlib import Path
 
 import numpy as np
 
-from analysis import droplet
-from analysis.calibration import fit_table, plot
+from analysis import droplet, slit
+from analysis.calibration import droplet_point, fit_table, plot, young_point
 
-from .. import calibration, output, scene as scenes
+from .. import INPUTS, calibration, output, scene as scenes
 from ..errors import CalibrationError, SceneError
+from .errors import CommandError
 from .sweep import Job, cost, logger, run_jobs, steps_done
 
-DEFAULT_A_SW = (-80.0, -70.0, -60.0, -52.0, -46.0, -40.0, -34.0, -28.0, -24.0, -20.0)
+# from beading to complete wetting on the default smooth wall (walls.density = 2)
+DEFAULT_A_SW = (-80.0, -70.0, -65.0, -60.0, -55.0, -50.0, -45.0, -40.0, -35.0, -30.0, -25.0, -20.0)
+DEFAULT_SLIT = INPUTS / "slit.toml"
 
 
-def run_sweep(scene_path, overrides, a_values, workdir, jobs, steps, log, quiet=False):
-    """Run (or resume) one droplet run per A_sw; returns their output paths."""
-    todo = []
+def _args(scene_path, overrides, *more):
+    return [str(scene_path)] + [x for o in list(overrides) + list(more) for x in ("--set", o)]
+
+
+def droplet_jobs(scene_path, overrides, a_values, workdir, steps, spread_from, retract_from):
+    """{A_sw: (advancing job, receding job)}: the droplet runs of each A_sw."""
+    out = {}
     for a in a_values:
-        args = [str(scene_path)] + [x for o in overrides for x in ("--set", o)] + ["--set", f"wetting.A_sw={a!r}"]
-        todo.append(Job(f"A_sw = {a:g}", workdir / f"A_sw_{a:+.2f}.h5", args, steps))
-    run_jobs(todo, jobs, log, desc="droplet runs", quiet=quiet)
-    return [j.path for j in todo]
+        pair = []
+        for side, start in (("spreading", spread_from), ("retracting", retract_from)):
+            args = _args(scene_path, overrides, f"wetting.A_sw={a!r}", f"geometry.initial_angle={start!r}")
+            pair.append(Job(f"A_sw = {a:g}, {side} from {start:g} deg", workdir / f"A_sw_{a:+.2f}_{side}.h5",
+                            args, steps))
+        out[a] = tuple(pair)
+    return out
+
+
+def young_jobs(slit_path, overrides, a_values, workdir, steps):
+    """{A_sw: (bottom-film job, both-films job)}: the slit runs of the Young route."""
+    out = {}
+    for a in a_values:
+        pair = []
+        for film in ("bottom", "both"):
+            args = _args(slit_path, overrides, f"wetting.A_sw={a!r}", f"geometry.film={film!r}")
+            pair.append(Job(f"A_sw = {a:g}, film on {film}", workdir / f"young_A_sw_{a:+.2f}_{film}.h5", args,
+                            steps))
+        out[a] = tuple(pair)
+    return out
+
+
+def _check_scene(path, overrides, kind):
+    scene = scenes.parse(scenes.load_text(path), origin=str(path),
+                         overrides=list(overrides) + [("wetting", "A_sw", DEFAULT_A_SW[0])])
+    if scene["geometry"]["kind"] != kind:
+        raise SceneError(f"{path}: calibrate needs a {kind} scene here, not {scene['geometry']['kind']!r}")
+    return scene
+
+
+def _included(paths, scene):
+    """Droplet results of finished runs of the same liquid and wall model, each taken as
+    the side its start says (a start steeper than its angle spreads)."""
+    out = []
+    for p in paths:
+        with output.open_run(p) as h5:
+            other = scenes.parse(h5["parameters"].attrs["scene"], origin=f"{p}:/parameters/scene")
+        for k in calibration.LIQUID_KEYS:
+            if other["fluid"][k] != scene["fluid"][k]:
+                raise SceneError(f"--include {p}: made with fluid.{k} = {other['fluid'][k]!r}, the sweep has "
+                                 f"{scene['fluid'][k]!r}")
+        for k in ("model", "density"):   # what sets the angle (friction changes the dynamics only)
+            if other["walls"][k] != scene["walls"][k]:
+                raise SceneError(f"--include {p}: made on walls.{k} = {other['walls'][k]!r}, the sweep's is "
+                                 f"{scene['walls'][k]!r}")
+        r = droplet.analyze(p, discard=other["run"]["equilibration"])
+        r["included"] = str(p)
+        spreading = other["geometry"]["initial_angle"] > r["contact_angle"]
+        out.append(droplet_point(r if spreading else None, None if spreading else r))
+    return out
 
 
 def main(args):
     log = logger(args.quiet)
-    scene_path = Path(args.scene)
     overrides = list(args.set or [])
-    scene = scenes.parse(scenes.load_text(scene_path), origin=str(scene_path),
-                         overrides=overrides + [("wetting", "A_sw", DEFAULT_A_SW[0])])
-    if scene["geometry"]["kind"] != "droplet":
-        raise SceneError(f"{scene_path}: calibrate needs a droplet scene, not {scene['geometry']['kind']!r}")
-    steps = args.steps or scene["run"]["steps"]
-    a_values = sorted(args.A_sw or DEFAULT_A_SW)
     out = Path(args.out)
     if out.suffix != ".toml":
-        raise SceneError(f"--out {out}: must end in .toml")
+        raise CommandError(f"--out {out}: must end in .toml")
     if not out.parent.exists():
-        raise SceneError(f"--out {out}: the folder {out.parent} does not exist")
+        raise CommandError(f"--out {out}: the folder {out.parent} does not exist")
+    if args.young and not args.surface_tension:
+        raise CommandError("--young: the Young route needs the liquid's --surface-tension VALUE ERR")
+    scene = _check_scene(Path(args.scene), overrides, "droplet")
+    steps = args.steps or scene["run"]["steps"]
+    a_values = sorted(args.A_sw if args.A_sw is not None else DEFAULT_A_SW)
     workdir = Path(args.workdir) if args.workdir else out.with_suffix("").with_name(out.stem + "_runs")
+    drops = droplet_jobs(args.scene, overrides, a_values, workdir, steps, args.spread_from, args.retract_from)
+    youngs = {}
+    if args.young:
+        slit_scene = _check_scene(Path(args.slit_scene), overrides, "slit")
+        youngs = young_jobs(args.slit_scene, overrides, sorted(args.young), workdir,
+                            args.young_steps or slit_scene["run"]["steps"])
+    jobs = [j for pair in list(drops.values()) + list(youngs.values()) for j in pair]
     t0 = time.time()
-    paths = run_sweep(scene_path, overrides, a_values, workdir, args.jobs, steps, log, quiet=args.quiet)
+    failed = run_jobs(jobs, args.jobs, log, desc="calibration runs", quiet=args.quiet, tolerate=True)
     wall = time.time() - t0
-    results = [droplet.analyze(p, discard=scene["run"]["equilibration"]) for p in paths]
-    for extra_run in args.include or []:
-        with output.open_run(extra_run) as h5:
-            other = scenes.parse(h5["parameters"].attrs["scene"], origin=f"{extra_run}:/parameters/scene")
-        try:
-            calibration.Table("", np.zeros(2), np.zeros(2), np.zeros(2),
-                              {k: other["fluid"][k] for k in calibration.LIQUID_KEYS}, 0, 0, "").check_liquid(
-                scene["fluid"], key=f"--include {extra_run}")
-        except CalibrationError as e:
-            raise SceneError(str(e)) from None
-        r = droplet.analyze(extra_run, discard=other["run"]["equilibration"])
-        r["included"] = str(extra_run)
-        results.append(r)
-    for r in results:
-        log(f"A_sw = {r['A_sw']:7.2f}: " + ("film (complete wetting)" if r["film"] else
-                                          f"theta = {r['contact_angle']:6.2f} +- {r['contact_angle_err']:.2f} deg")
-            + ("  (not converged: dropped)" if r.get("converged") is False else ""))
-    A, th, err, pooled = fit_table(results)
+    for name, msg in failed.items():
+        log(f"{name}: the run stopped ({msg}); left out")
+
+    def result(job, analyze, discard):
+        return None if job.name in failed else analyze(job.path, discard=discard)
+
+    points, unconverged = [], []
+    eq = scene["run"]["equilibration"]
+    for a, (spread, retract) in drops.items():
+        ra, rr = result(spread, droplet.analyze, eq), result(retract, droplet.analyze, eq)
+        for side, r in (("spreading", ra), ("retracting", rr)):
+            if r is None:
+                continue
+            log(f"A_sw = {a:7.2f} {side:10s}: " + ("film (complete wetting)" if r["film"] else
+                f"theta = {r['contact_angle']:6.2f} +- {r['contact_angle_err']:.2f} deg"
+                + ("  (still drifting: left out)" if r.get("converged") is False else "")))
+            if r.get("converged") is False:
+                unconverged.append((a, r["block_angles"][-1]))
+        points.append(droplet_point(ra, rr))
+    points += _included(args.include or [], scene)
+    gamma, gamma_err = (args.surface_tension if args.surface_tension else (float("nan"), float("nan")))
+    droplet_a = {p["A_sw"] for p in points if p is not None}
+    overlap = {"A_sw": [], "theta_young": [], "theta_young_err": [], "theta_droplet": [], "theta_droplet_err": []}
+    for a, (bottom, both) in youngs.items():
+        rb, r2 = result(bottom, slit.analyze, 0), result(both, slit.analyze, 0)
+        if rb is None or r2 is None:
+            continue
+        th, err, c, c_err = slit.young_angle(rb, r2, gamma, gamma_err)
+        log(f"A_sw = {a:7.2f} Young route: cos theta = {c:.4f} +- {c_err:.4f}, theta = {th:.2f} +- {err:.2f} deg")
+        if a in droplet_a:   # both routes: a check of one against the other, not a second point
+            d = next(p for p in points if p is not None and p["A_sw"] == a)
+            for k, v in (("A_sw", a), ("theta_young", th), ("theta_young_err", err), ("theta_droplet", d["theta"]),
+                         ("theta_droplet_err", d["theta_err"])):
+                overlap[k].append(v)
+        else:
+            points.append(young_point(a, th, err))
+    cols, pooled = fit_table(points)
     if (pooled > 1).any():
-        log(f"pooled {int(pooled.sum() - pooled.size)} run(s) into their neighbours to keep theta monotone: "
-            + ", ".join(f"A_sw = {a:.2f}: {t:.2f} deg from {n} runs" for a, t, n in zip(A, th, pooled) if n > 1))
+        log(f"pooled {int(pooled.sum() - pooled.size)} point(s) into their neighbours to keep theta monotone")
     fl = scene["fluid"]
     liquid = {k: fl[k] for k in calibration.LIQUID_KEYS}
     liquid["density"] = scene["geometry"]["density"]
-    st = (args.surface_tension[0], args.surface_tension[1], args.surface_tension_source) \
-        if args.surface_tension else (float("nan"), float("nan"), "not given")
+    walls = {"model": scene["walls"]["model"]}
+    if walls["model"] == "smooth":
+        walls["density"] = scene["walls"]["density"]
+    st = (gamma, gamma_err, args.surface_tension_source) if args.surface_tension else (np.nan, np.nan, "not given")
     command = "dpdbridge calibrate " + " ".join(shlex.quote(a) for a in sys.argv[2:]) if len(sys.argv) > 2 else \
         "dpdbridge calibrate"
-    every_run = list(paths) + [Path(p) for p in args.include or []]
-    spent = [cost(p) for p in every_run]
-    extra = {"runs": len(every_run), "steps_per_run": sorted({steps_done(p) for p in every_run}),
+    spent = [cost(j.path) for j in jobs]
+    extra = {"runs": len(jobs) + len(args.include or []), "steps_per_run": sorted({steps_done(j.path) for j in jobs}),
              "runs_per_point": [int(n) for n in pooled]}
-    if all(c["cpu_s"] > 0 for c in spent):  # known for runs made by a sweep (sweep.py records it)
+    if all(c["cpu_s"] > 0 for c in spent):
         extra["cpu_seconds_all_runs"] = round(sum(c["cpu_s"] for c in spent), 1)
-    drop = [r for r in results if r.get("converged") is False]
-    if drop:
-        # kept for the record: a spreading droplet's angle is an upper bound of the equilibrium one
-        extra["unconverged_A_sw"] = [r["A_sw"] for r in drop]
-        extra["unconverged_theta_last_block"] = [r["block_angles"][-1] for r in drop]
-    out.write_text(calibration.dumps(A, th, err, liquid, st, command.replace('"', "'"), extra))
+    if overlap["A_sw"]:
+        extra.update({f"young_check_{k}": v for k, v in overlap.items()})
+    if unconverged:
+        extra["unconverged_A_sw"] = [a for a, _ in unconverged]
+        extra["unconverged_theta_last_block"] = [t for _, t in unconverged]
+    out.write_text(calibration.dumps(cols, liquid, walls, st, command.replace('"', "'"), extra))
     png = out.with_suffix(".png")
-    plot(A, th, err, fl, png, f"{out.name}: {len(every_run)} droplet runs of "
-         f"{' or '.join(str(x) for x in extra['steps_per_run'])} steps",
-         [(r["A_sw"], r["block_angles"][-1]) for r in drop])
-    log(f"wrote {out} and {png} ({len(A)} points, theta {th.min():.1f}..{th.max():.1f} deg; this invocation "
+    plot(cols, png, f"{out.name}: {walls['model']} walls, {len(jobs)} runs", unconverged)
+    th = np.array(cols["theta"])
+    log(f"wrote {out} and {png} ({th.size} points, theta {th.min():.1f}..{th.max():.1f} deg; this invocation "
         f"took {wall:.0f} s wall)")
     return 0

@@ -76,6 +76,9 @@ def _run_parsers(sub):
     a.add_argument("--json", action="store_true", help="machine-readable summary")
     a.add_argument("--discard", type=int, default=0, help="ignore samples before this step")
     a.add_argument("--plot", metavar="DIR", help="bridge runs: write the figures (PNG) into DIR")
+    a.add_argument("--quasi-static", metavar="SWEEP.h5",
+                   help="released-pad runs: a quasi-static sweep of the same bridge, whose measured F(u) drives "
+                        "a second ODE of the alignment")
 
     e = sub.add_parser("export-xyz", help="write a run's frames as extended XYZ (OVITO)")
     e.add_argument("run", help="run output (HDF5)")
@@ -92,21 +95,31 @@ def _run_parsers(sub):
 
 
 def _workflow_parsers(sub):
-    c = sub.add_parser("calibrate", help="contact angle against A_sw: a sweep of droplet runs")
+    c = sub.add_parser("calibrate", help="contact angle against A_sw: droplets from both sides, and films")
     c.add_argument("--out", required=True, metavar="TABLE.toml", help="table to write (and TABLE.png)")
     c.add_argument("--scene", default=str(INPUTS / "droplet.toml"),
                    help="droplet scene (default: the shipped droplet.toml)")
-    c.add_argument("--A-sw", dest="A_sw", type=float, nargs="+",
-                   help="values to run (default: a sweep from complete wetting to beading)")
-    c.add_argument("--steps", type=int, help="steps per run (default: the scene's run.steps)")
+    c.add_argument("--A-sw", dest="A_sw", type=float, nargs="*",
+                   help="values to run as droplets (default: from beading to complete wetting on the default "
+                        "smooth wall; give none for the Young route alone)")
+    c.add_argument("--spread-from", type=float, default=120.0, metavar="DEG",
+                   help="the spreading droplet's starting cap (the advancing angle; default 120)")
+    c.add_argument("--retract-from", type=float, default=20.0, metavar="DEG",
+                   help="the retracting droplet's starting cap, flatter than the angle to measure (the receding "
+                        "angle; default 20)")
+    c.add_argument("--young", type=float, nargs="+", metavar="A_SW",
+                   help="values to run by the Young route (films in a slit; for angles too low for a droplet)")
+    c.add_argument("--slit-scene", default=str(INPUTS / "slit.toml"),
+                   help="slit scene of the Young route (default: the shipped slit.toml)")
+    c.add_argument("--steps", type=int, help="steps per droplet run (default: the scene's run.steps)")
+    c.add_argument("--young-steps", type=int, help="steps per slit run (default: the slit scene's run.steps)")
     c.add_argument("--jobs", type=int, default=max(1, os.cpu_count() or 1), help="runs at a time (one thread each)")
     c.add_argument("--workdir", help="where the runs go (default: TABLE_runs/ next to the table)")
     c.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scene key in every run")
     c.add_argument("--include", nargs="+", metavar="RUN.h5",
-                   help="finished droplet runs of the same liquid to add to the table (e.g. another sweep's, "
-                        "started from another angle)")
+                   help="finished droplet runs of the same liquid and walls to add to the table")
     c.add_argument("--surface-tension", type=float, nargs=2, metavar=("VALUE", "ERR"),
-                   help="the liquid's measured surface tension, stored with the table")
+                   help="the liquid's measured surface tension, stored with the table (the Young route needs it)")
     c.add_argument("--surface-tension-source", default="given on the command line")
     c.add_argument("--quiet", action="store_true")
 

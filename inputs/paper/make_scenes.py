@@ -46,7 +46,6 @@ wall_thickness = 1.0
 [wetting]
 theta_bottom = {tb:.1f}
 theta_top = {tt:.1f}
-calibration = "default"
 
 [shear]
 mode = "steps"

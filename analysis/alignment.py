@@ -1,0 +1,272 @@
+"""Capillary self-alignment: a released top pad's trajectory (shear.mode = 'released')
+against what the quasi-static model predicts.
+
+The run holds the top pad at u0 during its equilibration, then lets it go; from the
+release on (t = 0) it stores the pad's x offset u(t), its velocity v(t), the fluid's force
+on it F(t) and the contact lines of each sample.  This module gives
+
+* the regime at each time, measured from the contact lines (a pad's line is depinned
+  when its wet length, a running mean over SMOOTH samples, is shorter than the longest it
+  reaches in the run, when both its lines sit at the pad's edges, by more than DEPINNED
+  r_c: R1 neither pad, R2 one, R3 both), and the model's from |u| against u1 = h cot theta_max, u2 = h cot
+  theta_min; ``regime_order``: the measured regimes in the order they first appear (the
+  model's reverse of a quasi-static shear: R3, R2, R1);
+* the constant-force part: while both pads' lines slide (measured R3) after the release,
+  u(t) = u0 + v0 t + a t^2 / 2 is fitted: ``acceleration`` a and its error, against
+  ``acceleration_model`` = F3 / M, F3 = -gamma W (cos theta_b + cos theta_t) sign(u0)
+  (strip pads; L for square ones) with the run's calibrated angles and the liquid's
+  measured gamma;
+* the oscillation after the pad first crosses u = 0: u = A exp(-t/tau) cos(2 pi t / T +
+  phi) + c fitted, ``period`` T against ``period_model`` = 2 pi sqrt(M / k1), k1 = 2
+  gamma W / h (the elastic stiffness at u = 0);
+* the damped ODE M u'' = F(u) - c u' from the release, with F(u) from the analytic model
+  (``ode_model``) and, given a quasi-static sweep of the same bridge, from its measured
+  F(u) (``ode_measured``): the drag c fitted to the trajectory, with its error.
+
+Times in tau (the DPD unit), lengths in r_c, forces in kT/r_c.
+"""
+
+import math
+
+import numpy as np
+from scipy.integrate import solve_ivp
+from scipy.optimize import curve_fit, least_squares
+
+from dpdbridge import output, scene as scenes
+
+from . import bridge as bridge_analysis, model
+from .blocking import block_average
+from .plotting import pyplot
+
+# r_c: a pad's line is depinned when its wet length is shorter than L by more than this
+DEPINNED = 1.0
+# samples in the running mean of the wet lengths (one sample's layer is noisy)
+SMOOTH = 21
+
+
+def _running_mean(x, n):
+    if x.shape[0] < n:
+        return x
+    k = np.ones(n) / n
+    pad = n // 2
+    xp = np.pad(x, ((pad, pad),) + ((0, 0),) * (x.ndim - 1), mode="edge")
+    return np.stack([np.convolve(xp[:, j], k, mode="valid") for j in range(x.shape[1])], axis=1) if x.ndim == 2 \
+        else np.convolve(xp, k, mode="valid")
+
+
+def read(path):
+    """The released run's series from the release on (t = 0 at the release, in tau), its
+    bridge parameters and the pad's mass."""
+    with output.open_run(path) as h5:
+        bridge = bridge_analysis.read_bridge_parameters(h5, path)
+        if bridge.get("pad_mass") is None:
+            raise ValueError(f"{path}: not a released-pad run (shear.mode = 'released')")
+        scene = scenes.parse(h5["parameters"].attrs["scene"], origin=f"{path}:/parameters/scene")
+        series = {k: output.read_observable(h5, k) for k in
+                  ("u", "stage", "pad_velocity", "force_top", "force_top_conservative", "wet_length",
+                   "contact_lines")}
+    steps, stage = series["stage"]
+    after = stage.reshape(-1) == 1
+    if not after.any():
+        raise ValueError(f"{path}: the pad was not released yet (no sample after run.equilibration)")
+    data = {k: v[1][after] for k, v in series.items()}
+    data["t"] = (steps[after] - scene["run"]["equilibration"]) * scene["run"]["dt"]
+    return data, bridge, float(bridge["pad_mass"])
+
+
+def regimes_measured(wet):
+    """R1/R2/R3 per sample from the wet lengths [n, 2] (bottom, top)."""
+    w = _running_mean(wet, SMOOTH)
+    depinned = (w < w.max(axis=0) - DEPINNED).sum(axis=1)
+    return np.array(["R1", "R2", "R3"])[depinned]
+
+
+def regimes_model(u, h, tb, tt):
+    u1, u2 = model.u1(h, tb, tt), model.u2(h, tb, tt)
+    a = np.abs(u)
+    return np.where(a <= u1, "R1", np.where(a <= u2, "R2", "R3"))
+
+
+def first_order(regimes):
+    """The regimes in the order they first appear."""
+    return list(dict.fromkeys(str(r) for r in regimes))
+
+
+def fit_constant_force(t, u, sel):
+    """(a, a_err, v0, u0) of u = u0 + v0 t + a t^2 / 2 over the samples sel; the error from
+    the residuals' scatter inflated by their correlation (the blocks of Flyvbjerg-Petersen
+    on the residuals: the ratio of the blocked to the naive error)."""
+    tt, uu = t[sel], u[sel]
+    if tt.size < 8:
+        return (float("nan"),) * 4
+    X = np.stack([np.ones_like(tt), tt, 0.5 * tt ** 2], axis=1)
+    coef, *_ = np.linalg.lstsq(X, uu, rcond=None)
+    res = uu - X @ coef
+    b = block_average(res)
+    naive = res.std(ddof=1) / math.sqrt(res.size) if res.size > 1 else float("nan")
+    inflate = max(1.0, b.err / naive) if naive > 0 else 1.0
+    cov = np.linalg.inv(X.T @ X) * res.var(ddof=3) * inflate ** 2
+    return float(coef[2]), float(math.sqrt(cov[2, 2])), float(coef[1]), float(coef[0])
+
+
+def _damped(t, A, tau, T, phi, c):
+    return A * np.exp(-t / tau) * np.cos(2 * np.pi * t / T + phi) + c
+
+
+def fit_oscillation(t, u, t0, period_guess):
+    """(T, T_err, tau, tau_err) of a damped cosine fitted to u(t) for t >= t0, or nans."""
+    sel = t >= t0
+    if sel.sum() < 20 or t[sel][-1] - t0 < 0.75 * period_guess:
+        return (float("nan"),) * 4
+    tt, uu = t[sel] - t0, u[sel]
+    p0 = [np.max(np.abs(uu)), 2 * period_guess, period_guess, 0.0, 0.0]
+    try:
+        p, cov = curve_fit(_damped, tt, uu, p0=p0, maxfev=20000)
+    except RuntimeError:
+        return (float("nan"),) * 4
+    err = np.sqrt(np.diag(cov))
+    return float(abs(p[2])), float(err[2]), float(abs(p[1])), float(err[1])
+
+
+def ode_trajectory(t, u0, v0, mass, force, c):
+    """u(t) of M u'' = force(u) - c u' from (u0, v0) at t[0]."""
+    sol = solve_ivp(lambda s, y: [y[1], (force(y[0]) - c * y[1]) / mass], (t[0], t[-1]), [u0, v0], t_eval=t,
+                    rtol=1e-8, atol=1e-10, max_step=max((t[-1] - t[0]) / 500, 1e-3))
+    return sol.y[0] if sol.success and sol.y.shape[1] == t.size else np.full(t.size, np.nan)
+
+
+def fit_drag(t, u, v0, mass, force):
+    """(c, c_err, u_ode) of the drag c that makes the ODE's u(t) closest to the run's."""
+    def resid(p):
+        return ode_trajectory(t, u[0], v0, mass, force, p[0]) - u
+    r = least_squares(resid, x0=[mass / max(t[-1], 1.0)], bounds=([0.0], [np.inf]))
+    dof = max(t.size - 1, 1)
+    s2 = float(np.sum(r.fun ** 2) / dof)
+    J = r.jac
+    try:
+        err = float(math.sqrt(np.linalg.inv(J.T @ J)[0, 0] * s2))
+    except np.linalg.LinAlgError:
+        err = float("nan")
+    return float(r.x[0]), err, ode_trajectory(t, u[0], v0, mass, force, r.x[0])
+
+
+def analyze(path, discard=0, quasi_static=None):
+    """The alignment of a released run (see the module docstring); `quasi_static`: a
+    quasi-static sweep run of the same bridge whose measured F(u) drives the second ODE.
+    JSON-ready dict."""
+    data, bridge, mass = read(str(path))
+    L, h = float(bridge["L"]), float(bridge["h"])
+    W = float(bridge["width"]) if bridge["pad"] == "strip" else L
+    gamma = float(bridge["surface_tension"])
+    tb, tt = math.radians(bridge["theta_bottom"]), math.radians(bridge["theta_top"])
+    t, u = data["t"], data["u"].reshape(-1)
+    v = data["pad_velocity"][:, 0]
+    F = data["force_top"][:, 0]
+    u0 = float(u[0])
+    measured = regimes_measured(data["wet_length"])
+    modelled = regimes_model(u, h, tb, tt)
+    F3 = -gamma * W * (math.cos(tb) + math.cos(tt)) * math.copysign(1.0, u0)
+    # the constant-force part: the samples before the first not-R3 one (both lines sliding)
+    first_not3 = np.flatnonzero(measured != "R3")
+    end3 = first_not3[0] if first_not3.size else t.size
+    a, a_err, v0_fit, _ = fit_constant_force(t, u, np.arange(t.size) < end3)
+    k1 = 2 * gamma * W / h
+    period_model = 2 * math.pi * math.sqrt(mass / k1)
+    cross = np.flatnonzero(np.sign(u) != np.sign(u0))
+    t_cross = float(t[cross[0]]) if cross.size else float("nan")
+    T, T_err, tau, tau_err = fit_oscillation(t, u, t_cross if cross.size else np.inf, period_model)
+
+    def model_force(x):
+        return gamma * W * float(model.force(abs(x), h, tb, tt)) * math.copysign(1.0, x)
+
+    c_m, c_m_err, u_ode = fit_drag(t, u, float(v[0]), mass, model_force)
+    res = {"file": str(path), "mass": mass, "L": L, "h": h, "width": W, "theta_bottom": bridge["theta_bottom"],
+           "theta_top": bridge["theta_top"], "surface_tension": gamma, "u0": u0,
+           "t": [float(x) for x in t], "u": [float(x) for x in u], "v": [float(x) for x in v],
+           "F": [float(x) for x in F],
+           "wet_length": {"bottom": [float(x) for x in data["wet_length"][:, 0]],
+                          "top": [float(x) for x in data["wet_length"][:, 1]]},
+           "regime_measured": [str(r) for r in measured], "regime_model": [str(r) for r in modelled],
+           "regime_order": first_order(measured), "regime_order_model": first_order(modelled),
+           "constant_force_duration": float(t[end3 - 1]) if end3 > 0 else 0.0,
+           "acceleration": a, "acceleration_err": a_err, "acceleration_model": F3 / mass,
+           "F3": F3, "k1": k1, "period": T, "period_err": T_err, "period_model": period_model,
+           "decay_time": tau, "decay_time_err": tau_err, "first_crossing": t_cross,
+           "u1_model": float(model.u1(h, tb, tt)), "u2_model": float(model.u2(h, tb, tt)),
+           "ode_model": {"drag": c_m, "drag_err": c_m_err, "u": [float(x) for x in u_ode]}}
+    if quasi_static is not None:
+        qs = bridge_analysis.analyze(quasi_static)
+        qu, qf = np.array(qs["u"]), np.array(qs["F"], dtype=float)
+
+        def measured_force(x):
+            return math.copysign(float(np.interp(abs(x), qu, qf)), x)
+
+        c_q, c_q_err, u_q = fit_drag(t, u, float(v[0]), mass, measured_force)
+        res["ode_measured"] = {"drag": c_q, "drag_err": c_q_err, "u": [float(x) for x in u_q],
+                               "sweep": str(quasi_static)}
+    return res
+
+
+def format_summary(r):
+    lines = [f"{r['file']}: released pad, mass {r['mass']:g}, from u0 = {r['u0']:.3g} (L = {r['L']:g}, h = {r['h']:g}, "
+             f"theta_b = {r['theta_bottom']:g}, theta_t = {r['theta_top']:g} deg, gamma = {r['surface_tension']:.4g})",
+             f"regimes in the order they appear: measured (contact lines) {' -> '.join(r['regime_order'])}; "
+             f"model (u1 = {r['u1_model']:.3g}, u2 = {r['u2_model']:.3g}) {' -> '.join(r['regime_order_model'])}",
+             f"constant-force part (both lines sliding): {r['constant_force_duration']:.4g} tau, acceleration "
+             f"{r['acceleration']:.4g} +- {r['acceleration_err']:.2g}, model F3/M = {r['acceleration_model']:.4g}",
+             f"oscillation: period {r['period']:.4g} +- {r['period_err']:.2g} tau (first crossing of u = 0 at "
+             f"t = {r['first_crossing']:.4g}), model 2 pi sqrt(M/k1) = {r['period_model']:.4g}; decay time "
+             f"{r['decay_time']:.4g} +- {r['decay_time_err']:.2g}",
+             f"ODE M u'' = F_model(u) - c u': fitted drag c = {r['ode_model']['drag']:.4g} +- "
+             f"{r['ode_model']['drag_err']:.2g}"]
+    if "ode_measured" in r:
+        lines.append(f"ODE with the measured quasi-static F(u): c = {r['ode_measured']['drag']:.4g} +- "
+                     f"{r['ode_measured']['drag_err']:.2g}")
+    return "\n".join(lines)
+
+
+def figure(r, path):
+    """u(t) with the measured regimes shaded and the ODE trajectories, and the wet lengths
+    below: the analogue of the paper's Fig. 6."""
+    plt = pyplot()
+    t, u = np.array(r["t"]), np.array(r["u"])
+    fig, (ax, axw) = plt.subplots(2, 1, figsize=(8.5, 6.0), sharex=True, gridspec_kw={"height_ratios": [3, 1.4]},
+                                  constrained_layout=True)
+    colours = {"R1": "tab:blue", "R2": "tab:orange", "R3": "tab:green"}
+    reg = np.array(r["regime_measured"])
+    k0 = 0
+    for k in range(1, reg.size + 1):
+        if k == reg.size or reg[k] != reg[k0]:
+            ax.axvspan(t[k0], t[min(k, reg.size - 1)], color=colours[reg[k0]], alpha=0.12, lw=0)
+            k0 = k
+    for name, c in colours.items():
+        ax.axvspan(np.nan, np.nan, color=c, alpha=0.12, label=f"{name} (contact lines)")
+    ax.plot(t, u, color="k", lw=1.5, label="simulation")
+    ax.plot(t, r["ode_model"]["u"], ls="--", color="tab:red",
+            label=f"ODE, model F(u), c = {r['ode_model']['drag']:.3g}")
+    if "ode_measured" in r:
+        ax.plot(t, r["ode_measured"]["u"], ls=":", color="tab:purple",
+                label=f"ODE, measured quasi-static F(u), c = {r['ode_measured']['drag']:.3g}")
+    for v, name in ((r["u2_model"], "$u_2$"), (r["u1_model"], "$u_1$")):
+        ax.axhline(v, color="0.6", lw=0.8, ls="-.")
+        ax.axhline(-v, color="0.6", lw=0.8, ls="-.")
+        ax.text(t[-1], v, " " + name, va="center", fontsize=8, color="0.4")
+    ax.axhline(0, color="0.3", lw=0.8)
+    ax.set_ylabel("u (r_c)")
+    ax.set_title(f"{r['file'].split('/')[-1]}: released pad, M = {r['mass']:g}; theta_b = {r['theta_bottom']:g}, "
+                 f"theta_t = {r['theta_top']:g} deg", fontsize=9)
+    ax.legend(fontsize=7, loc="upper right")
+    for pad, c in (("bottom", "tab:blue"), ("top", "tab:orange")):
+        w = np.array(r["wet_length"][pad])
+        axw.plot(t, w, color=c, lw=0.6, alpha=0.4)
+        axw.plot(t, _running_mean(w, SMOOTH), color=c, lw=1.5, label=f"{pad} pad (running mean of {SMOOTH} samples)")
+    for pad in ("bottom", "top"):
+        w = _running_mean(np.array(r["wet_length"][pad]), SMOOTH)
+        axw.axhline(w.max() - DEPINNED, color="0.5", ls=":", lw=1)
+    axw.plot([], [], color="0.5", ls=":", lw=1, label=f"longest - {DEPINNED:g}: depinned below")
+    axw.set_xlabel("t since release (tau)")
+    axw.set_ylabel("wet length (r_c)")
+    axw.legend(fontsize=7)
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+    return path

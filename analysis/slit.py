@@ -1,0 +1,102 @@
+"""A slit run (geometry.kind = 'slit'): the liquid's surface excess between its two flat
+walls, for the Young route of the contact-angle calibration, and its flow profile.
+
+For planar interfaces normal to z the sum of their tensions is
+
+    S = int (P_N - P_T) dz = h P_N - L_z P_T,
+
+P_T = (P_xx + P_yy)/2 from `pressure_tensor_conservative` (the fluid's kinetic and pair
+virial over the box: the walls' fields have no tangential force, so the tangential
+pressure has no wall part), integrated over the box, and P_N the normal pressure, uniform
+in mechanical equilibrium: the mean normal force of the fluid on the top wall over its
+area (zero against a dry wall but for the vapour).  A film on the bottom wall (geometry.film
+= 'bottom', the top wall dry) holds gamma_sl + gamma_lv (+ a dry wall's 0); films on both
+walls ('both') 2 (gamma_sl + gamma_lv).  With Young's equation
+cos theta = (gamma_sv - gamma_sl) / gamma_lv, the dry wall against the vapour giving
+gamma_sv = 0 in this measure,
+
+    cos theta = 1 + (S_bottom - S_both) / gamma_lv,
+
+and cos theta >= 1 is complete wetting (theta = 0).  Errors are block-averaged (each
+run's S series) and those of the two runs and of gamma_lv combine.
+"""
+
+import math
+
+import numpy as np
+
+from dpdbridge import output, scene as scenes
+
+from .blocking import block_average
+
+
+def analyze(path, discard=0):
+    """S (and its parts) of a slit run, block-averaged over the samples after its
+    run.equilibration and `discard` more steps; the flow profile v_x(z) when it was
+    sampled."""
+    with output.open_run(path) as h5:
+        scene = scenes.parse(h5["parameters"].attrs["scene"], origin=f"{path}:/parameters/scene")
+        if scene["geometry"]["kind"] != "slit":
+            raise ValueError(f"{path}: not a slit run (geometry.kind = {scene['geometry']['kind']!r})")
+        series = {}
+        for name in ("pressure_tensor_conservative", "force_top_conservative", "flow_profile_z"):
+            series[name] = output.read_observable(h5, name) if output.has_observable(h5, name) else None
+    if series["pressure_tensor_conservative"] is None or series["force_top_conservative"] is None:
+        raise ValueError(f"{path}: a slit's surface excess needs pressure_tensor_conservative and solid_forces "
+                         "in output.observables")
+    discard = scene["run"]["equilibration"] + discard
+    geo = scene["geometry"]
+    Lx, Ly, Lz = scene["box"]["size"]
+    st, p = series["pressure_tensor_conservative"]
+    st_f, f = series["force_top_conservative"]
+    keep = st > discard
+    if keep.sum() < 32:
+        raise ValueError(f"{path}: fewer than 32 samples after step {discard}")
+    if not np.array_equal(st, st_f):
+        raise ValueError(f"{path}: the pressure tensor and the wall force are not sampled on the same steps")
+    p_t = 0.5 * (p[keep, 0] + p[keep, 1])
+    p_n = f[keep, 2] / (Lx * Ly)
+    s = geo["h"] * p_n - Lz * p_t
+    b = block_average(s)
+    res = {"kind": "slit", "film": geo["film"], "samples": int(keep.sum()), "h": geo["h"],
+           "thickness": geo["thickness"], "A_sw": scene["wetting"]["A_sw"],
+           "surface_excess": b.mean, "surface_excess_err": b.err, "surface_excess_converged": b.converged,
+           "P_N": float(p_n.mean()), "P_T": float(p_t.mean())}
+    if series["flow_profile_z"] is not None:
+        sf, prof = series["flow_profile_z"]
+        m = prof[sf > discard].mean(axis=0)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            res["flow_v_x"] = [float(x) if np.isfinite(x) else None for x in m[:, 1] / m[:, 0]]
+        res["flow_density"] = [float(x) for x in m[:, 0]]
+        res["flow_z"] = [float(x) for x in (np.arange(m.shape[0]) + 0.5) * Lz / m.shape[0]]
+    return res
+
+
+def young_angle(bottom, both, gamma, gamma_err):
+    """(theta, theta_err, cos theta, its error) from the surface excesses of a film on the
+    bottom wall and films on both walls (`analyze` results, the same wall) and the
+    liquid-vapour tension gamma +- gamma_err; theta = 0 (its error from the side of
+    cos theta below 1) for complete wetting."""
+    d = bottom["surface_excess"] - both["surface_excess"]
+    d_err = math.hypot(bottom["surface_excess_err"], both["surface_excess_err"])
+    c = 1.0 + d / gamma
+    c_err = math.hypot(d_err / gamma, d * gamma_err / gamma ** 2)
+    if c >= 1.0:
+        lo = min(max(c - c_err, -1.0), 1.0)
+        return 0.0, math.degrees(math.acos(lo)), c, c_err
+    theta = math.degrees(math.acos(max(c, -1.0)))
+    dtheta = math.degrees(c_err / math.sqrt(max(1.0 - c * c, 1e-12)))
+    return theta, dtheta, c, c_err
+
+
+def format_summary(r):
+    lines = [f"slit run: film '{r['film']}' (thickness {r['thickness']}), gap h = {r['h']:g}, A_sw = {r['A_sw']}, "
+             f"{r['samples']} samples",
+             f"  surface excess S = int (P_N - P_T) dz = {r['surface_excess']:.4f} +- {r['surface_excess_err']:.4f} "
+             f"(P_N = {r['P_N']:.3g}, P_T = {r['P_T']:.4g})"]
+    if not r["surface_excess_converged"]:
+        lines.append("  note: the block error of S had not levelled off: run longer")
+    if "flow_v_x" in r:
+        v = np.array([np.nan if x is None else x for x in r["flow_v_x"]])
+        lines.append(f"  flow profile: v_x from {np.nanmin(v):.3g} to {np.nanmax(v):.3g}")
+    return "\n".join(lines)

@@ -1,0 +1,98 @@
+"""The released top pad (shear.mode = 'released'): a rigid body integrated with the fluid,
+and the analysis of its self-alignment (analysis.alignment) on synthetic data."""
+
+import math
+
+import numpy as np
+import pytest
+
+from analysis import alignment
+from dpdbridge import output, scene as scenes, simulation
+from dpdbridge.simulation import Simulation
+
+from test_walls import BRIDGE, MODELS
+
+RELEASED = BRIDGE.replace("du = 1.0\nu_end = 2.0", 'mode = "released"\nu0 = 1.5').replace(
+    "size = [24.0, 4.0, 11.0]", "size = [26.0, 4.0, 11.0]") + "\n[pad]\nmass = 500.0\n"
+
+
+def test_a_released_pad_needs_its_offset_and_its_mass():
+    with pytest.raises(scenes.SceneError, match="pad.mass and pad.density"):
+        scenes.parse(RELEASED.replace("mass = 500.0", ""), overrides=["run.steps=400"])
+    with pytest.raises(scenes.SceneError, match="run.steps"):
+        scenes.parse(RELEASED)
+    with pytest.raises(scenes.SceneError, match="2 shear.u0"):
+        scenes.parse(RELEASED, overrides=["run.steps=400", "shear.u0=4.0"])
+    with pytest.raises(scenes.SceneError, match="pad.mass: only for shear.mode = 'released'"):
+        scenes.parse(BRIDGE + "\n[pad]\nmass = 5.0\n")
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_fluid_and_pad_conserve_momentum_along_the_free_axis(model):
+    """gamma = 0, no wall friction, no drag: the momentum along x of the fluid and the
+    released pad together changes only by the impulse of the fixed bottom pad (sampled
+    every step), to round-off, up to velocity Verlet's half-kick at either end."""
+    sim = Simulation(scenes.parse(RELEASED, overrides=MODELS[model] + [
+        "run.steps=900", "fluid.gamma=0.0", "walls.friction=0.0", "output.every=1", "output.checkpoint=100",
+        "output.observables=[]"]))
+    names = [o.name for o in sim.observables]
+    st, pad, walls = sim.state, sim.walls.drive, sim.walls
+    sim.advance(200)                         # the pad is released at step 200
+
+    def bottom_field():
+        walls.momentum[:] = 0.0
+        return walls.forces(st, sim.neighbours, sim.forcefield, sim.integrator)["bottom"][1][0]
+
+    p0 = st.vel[:sim.n_fluid, 0].sum() + pad.mass * pad.v[0]
+    f0 = bottom_field()
+    impulse = 0.0
+    for _ in range(600):
+        impulse += sim.step()[names.index("force_bottom")][0] * sim.integrator.dt
+    assert abs(pad.x[0] - 1.5) > 1e-3          # it moved
+    dp = st.vel[:sim.n_fluid, 0].sum() + pad.mass * pad.v[0] - p0
+    expect = -(impulse - 0.5 * sim.integrator.dt * (bottom_field() - f0))
+    assert dp == pytest.approx(expect, abs=1e-9 * (1 + abs(impulse)))
+
+
+def test_a_released_run_resumes_bit_for_bit(tmp_path):
+    scene = scenes.parse(RELEASED, overrides=["run.steps=800"])
+    a, b = tmp_path / "a.h5", tmp_path / "b.h5"
+    simulation.run(scene, a)
+    simulation.run(scenes.parse(RELEASED, overrides=["run.steps=500"]), b)   # stopped after the release
+    simulation.run(scene, b, resume=True)
+    with output.open_run(a) as ha, output.open_run(b) as hb:
+        for name in ("pad_position", "pad_velocity", "force_top", "wet_length"):
+            assert np.array_equal(output.read_observable(ha, name)[1], output.read_observable(hb, name)[1]), name
+        assert np.array_equal(output.read_last_frame(ha)[1], output.read_last_frame(hb)[1])
+
+
+def test_the_pad_is_held_until_the_release_and_drag_and_load_act_only_when_given():
+    """With a free gap the released pad moves along z too (the bridge's adhesion, its
+    load); without one it stays at the gap h."""
+    sim = Simulation(scenes.parse(RELEASED, overrides=["run.steps=600", "shear.gap='free'", "pad.load=50.0",
+                                                       "pad.damping=5.0", "pad.mass=5000.0"]))
+    assert "load 50" in " ".join(sim.effects()) and "damping 5" in " ".join(sim.effects())
+    sim.advance(200)
+    assert sim.walls.drive.x[0] == 1.5 and sim.walls.drive.x[2] == 0.0
+    sim.advance(300)
+    assert sim.walls.drive.x[2] != 0.0 and sim.walls.drive.v[2] != 0.0
+    free = Simulation(scenes.parse(RELEASED, overrides=["run.steps=600"]))
+    assert "load" not in " ".join(free.effects()) and "damping" not in " ".join(free.effects())
+
+
+def test_the_alignment_of_a_synthetic_trajectory():
+    """A trajectory made of a constant-acceleration part (both lines sliding) and a damped
+    oscillation about 0: the fitted acceleration, period and the regime order come back."""
+    a_true, T_true, tau_true = -0.02, 30.0, 60.0
+    t = np.arange(0.0, 200.0, 0.1)
+    t1 = math.sqrt(2 * 5.0 / -a_true)                    # from u0 = 5 to 0
+    u = np.where(t < t1, 5.0 + 0.5 * a_true * t ** 2,
+                 -(-a_true * t1) * T_true / (2 * np.pi) * np.exp(-(t - t1) / tau_true)
+                 * np.sin(2 * np.pi * (t - t1) / T_true))
+    rng = np.random.default_rng(1)
+    a, a_err, _, _ = alignment.fit_constant_force(t, u + rng.normal(0, 1e-3, t.size), t < 0.8 * t1)
+    assert a == pytest.approx(a_true, rel=1e-2) and a_err < 1e-3
+    T, T_err, tau, _ = alignment.fit_oscillation(t, u, t1, 25.0)
+    assert T == pytest.approx(T_true, rel=1e-3) and tau == pytest.approx(tau_true, rel=1e-2)
+    wet = np.stack([np.where(t < t1, 9.0, 12.0), np.where(t < 0.5 * t1, 8.0, 12.0)], axis=1)
+    assert alignment.first_order(alignment.regimes_measured(wet)) == ["R3", "R2", "R1"]
