@@ -1,5 +1,6 @@
 """A slit run (geometry.kind = 'slit'): the liquid's surface excess between its two flat
-walls, for the Young route of the contact-angle calibration, and its flow profile.
+walls, for the Young route of the contact-angle calibration, and its flow profile with
+the walls' slip length.
 
 For planar interfaces normal to z the sum of their tensions is
 
@@ -19,6 +20,12 @@ gamma_sv = 0 in this measure,
 
 and cos theta >= 1 is complete wetting (theta = 0).  Errors are block-averaged (each
 run's S series) and those of the two runs and of gamma_lv combine.
+
+Slip length (a slit filled with liquid driven by fluid.gravity along x: a Poiseuille
+flow): a parabola is fitted to the mean v_x(z) more than FLOW_MARGIN from either face, on
+each of `FLOW_BLOCKS` blocks of the samples; the slip length b is how far beyond a face
+the parabola reaches zero (b = 0: no slip at the face; b < 0: a layer next to the face
+does not flow), its error the blocks' scatter.
 """
 
 import math
@@ -26,8 +33,14 @@ import math
 import numpy as np
 
 from dpdbridge import output, scene as scenes
+from dpdbridge.geometry import slit_geometry
 
 from .blocking import block_average
+
+# r_c: the flow profile's parabola is fitted this far from the faces (the first layer is
+# structured by the wall); blocks of the samples for its error
+FLOW_MARGIN = 1.5
+FLOW_BLOCKS = 8
 
 
 def analyze(path, discard=0):
@@ -64,12 +77,35 @@ def analyze(path, discard=0):
            "P_N": float(p_n.mean()), "P_T": float(p_t.mean())}
     if series["flow_profile_z"] is not None:
         sf, prof = series["flow_profile_z"]
-        m = prof[sf > discard].mean(axis=0)
+        prof = prof[sf > discard]
+        m = prof.mean(axis=0)
+        z = (np.arange(m.shape[0]) + 0.5) * Lz / m.shape[0]
         with np.errstate(invalid="ignore", divide="ignore"):
             res["flow_v_x"] = [float(x) if np.isfinite(x) else None for x in m[:, 1] / m[:, 0]]
         res["flow_density"] = [float(x) for x in m[:, 0]]
-        res["flow_z"] = [float(x) for x in (np.arange(m.shape[0]) + 0.5) * Lz / m.shape[0]]
+        res["flow_z"] = [float(x) for x in z]
+        if geo["film"] == "fill" and scene["fluid"]["gravity"] is not None:
+            g = slit_geometry(scene)
+            res.update(slip_length(z, prof, g["z_bottom"], g["z_top"]))
     return res
+
+
+def slip_length(z, prof, z_bottom, z_top):
+    """{slip_length, slip_length_err, v_max}: the Poiseuille parabola of the mean flow
+    profile (prof [samples, bins, 2]: density and x-momentum density per bin) against the
+    faces z_bottom and z_top (see the module docstring)."""
+    fit = (z > z_bottom + FLOW_MARGIN) & (z < z_top - FLOW_MARGIN)
+    b, vmax = [], []
+    for blk in np.array_split(np.arange(prof.shape[0]), FLOW_BLOCKS):
+        m = prof[blk].mean(axis=0)
+        v = m[fit, 1] / m[fit, 0]
+        c = np.polyfit(z[fit], v, 2)
+        lo, hi = np.sort(np.roots(c).real)
+        b.append(0.5 * ((z_bottom - lo) + (hi - z_top)))
+        vmax.append(np.polyval(c, 0.5 * (z_bottom + z_top)))
+    b = np.array(b)
+    return {"slip_length": float(b.mean()), "slip_length_err": float(b.std(ddof=1) / math.sqrt(b.size)),
+            "v_max": float(np.mean(vmax))}
 
 
 def young_angle(bottom, both, gamma, gamma_err):
@@ -96,7 +132,7 @@ def format_summary(r):
              f"(P_N = {r['P_N']:.3g}, P_T = {r['P_T']:.4g})"]
     if not r["surface_excess_converged"]:
         lines.append("  note: the block error of S had not levelled off: run longer")
-    if "flow_v_x" in r:
-        v = np.array([np.nan if x is None else x for x in r["flow_v_x"]])
-        lines.append(f"  flow profile: v_x from {np.nanmin(v):.3g} to {np.nanmax(v):.3g}")
+    if "slip_length" in r:
+        lines.append(f"  Poiseuille flow: v_max = {r['v_max']:.4g}; slip length b = {r['slip_length']:.3f} +- "
+                     f"{r['slip_length_err']:.3f} r_c beyond the walls' faces")
     return "\n".join(lines)
