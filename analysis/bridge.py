@@ -323,7 +323,8 @@ class Setup:
         return cls(L, h, pad, float(bridge["width"]) if pad == "strip" else L, gamma, float(gamma_err), tb, tt,
                    bridge.get("theta_of"), bridge.get("confinement", "topographic"),
                    np.asarray(bridge["x_edges"], dtype=float), float(bridge["x_centre"]), float(level),
-                   None if rho_l is None else float(rho_l), umax)
+                   None if rho_l is None else float(rho_l), umax,
+                   "conservative" if bridge.get("walls_model") == "smooth" else "full")
 
 
 def _pad_lines(setup, bottom, top, u):

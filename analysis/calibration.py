@@ -30,18 +30,33 @@ def _side(r):
     return float(th), float(err), ok
 
 
-def droplet_point(advancing, receding):
-    """The table point of one A_sw from its two droplet results (either may be None: the
-    point then rests on the other side alone); None when neither side is usable."""
-    sides = {}
-    for name, r in (("advancing", advancing), ("receding", receding)):
-        if r is not None:
-            th, err, ok = _side(r)
-            if ok:
-                sides[name] = (th, err)
+def _one_side(results):
+    """(theta, err) of one side from its usable droplet results (a run, or several: their
+    weighted mean); None if none is usable.  Films (theta = 0) count only if all are."""
+    sides = [_side(r) for r in results if r is not None]
+    sides = [(t, e) for t, e, ok in sides if ok]
     if not sides:
         return None
-    a = advancing["A_sw"] if advancing is not None else receding["A_sw"]
+    if any(t == 0.0 for t, _ in sides):
+        return (0.0, 0.0) if all(t == 0.0 for t, _ in sides) else None
+    w = np.array([1.0 / max(e, 1e-3) ** 2 for _, e in sides])
+    t = np.array([t for t, _ in sides])
+    return float(np.sum(w * t) / w.sum()), float(1.0 / math.sqrt(w.sum()))
+
+
+def droplet_point(advancing, receding):
+    """The table point of one A_sw from its droplet results: advancing and receding are a
+    result, a list of results (several runs of that side: their weighted mean) or None
+    (the point then rests on the other side alone); None when neither side is usable."""
+    def as_list(x):
+        return [] if x is None else x if isinstance(x, list) else [x]
+
+    advancing, receding = as_list(advancing), as_list(receding)
+    sides = {name: s for name, s in (("advancing", _one_side(advancing)), ("receding", _one_side(receding)))
+             if s is not None}
+    if not sides:
+        return None
+    a = (advancing + receding)[0]["A_sw"]
     nan = float("nan")
     ta, ea = sides.get("advancing", (nan, nan))
     tr, er = sides.get("receding", (nan, nan))
@@ -84,14 +99,16 @@ def _pool_adjacent_violators(A, th, err):
 def fit_table(points):
     """The table's columns (COLUMNS) from points (`droplet_point`, `young_point`): complete
     wetting (theta = 0) is kept only at the least attractive A_sw that shows it (a film
-    there says theta = 0 at every stronger wall); neighbours whose angles fall as A_sw
+    there says theta = 0 at every stronger wall, so an angle measured on a stronger wall is
+    left out); neighbours whose angles fall as A_sw
     weakens (equal within their scatter, or hysteresis) are pooled by weighted isotonic
     regression, so the table is monotone (a pooled point's other columns are the
     weighted means of its points', its method 'a+b' if they differ).  Returns
     ({column: list}, runs per point)."""
-    ps = sorted((p for p in points if p is not None), key=lambda p: p["A_sw"])
+    ps = sorted((p for p in points if p is not None and np.isfinite(p["theta"])), key=lambda p: p["A_sw"])
     zeros = [p for p in ps if p["theta"] == 0.0]
-    keep = ([zeros[-1]] if zeros else []) + [p for p in ps if p["theta"] > 0.0]
+    a0 = zeros[-1]["A_sw"] if zeros else -np.inf
+    keep = ([zeros[-1]] if zeros else []) + [p for p in ps if p["theta"] > 0.0 and p["A_sw"] > a0]
     if len(keep) < 2:
         raise ValueError(f"only {len(keep)} usable point(s): a table needs 2; run longer (--steps)")
     A = np.array([p["A_sw"] for p in keep])
@@ -118,8 +135,10 @@ def plot(cols, path, title, unconverged=()):
     plt = pyplot()
     A, th, err = (np.asarray(cols[k], dtype=float) for k in ("A_sw", "theta", "theta_err"))
     fig, ax = plt.subplots(figsize=(6.8, 4.6), constrained_layout=True)
-    a = np.linspace(A.min(), A.max(), 300)
-    ax.plot(a, PchipInterpolator(A, th)(a), color="k", lw=1.5, label="PCHIP interpolant (the table)")
+    a = np.linspace(A.min(), A.max(), 400)
+    cos = PchipInterpolator(A, np.cos(np.radians(th)))(a)
+    ax.plot(a, np.degrees(np.arccos(np.clip(cos, -1, 1))), color="k", lw=1.5,
+            label="the table: PCHIP interpolant of cos theta")
     young = np.array(["young" in m for m in cols["method"]])
     drop = ~young
     ax.errorbar(A[drop], th[drop], yerr=err[drop], fmt="o", color="tab:blue", capsize=3,

@@ -60,6 +60,8 @@ def fit_cap(x, z, rho, z_wall, level, exclude=1.0):
         raise ValueError(f"only {pts.shape[0]} interface points above z_wall + {exclude:g}: no droplet to fit "
                          "(a flat cap must rise well above the excluded layers)")
     xc, zc, R = fit_circle(pts)
+    if (z_wall - zc) / R <= -1.0:
+        raise ValueError("the fitted circle does not reach the wall: the droplet has lifted off it")
     c = np.clip((z_wall - zc) / R, -1.0, 1.0)
     theta = np.degrees(np.arccos(c))
     half = np.sqrt(max(R ** 2 - (z_wall - zc) ** 2, 0.0))

@@ -8,15 +8,19 @@ that liquid's surface tension, the command that made it, and the measured points
     [surface_tension]  value, err, source
     [points]        A_sw = [...], theta = [...], theta_err = [...]   (degrees)
 
-theta rises monotonically as A_sw weakens (goes from -40 towards 0).  The inverse,
-A_sw(theta), is a monotone PCHIP interpolant through the points (Fritsch & Carlson,
-SIAM J. Numer. Anal. 17, 238, 1980), so it never overshoots between measured angles.
+theta rises monotonically as A_sw weakens (goes from -40 towards 0).  The table is
+interpolated in cos theta against A_sw, by a monotone PCHIP interpolant through the points
+(Fritsch & Carlson, SIAM J. Numer. Anal. 17, 238, 1980), so it never overshoots between
+measured angles: by Young's equation cos theta = (gamma_sv - gamma_sl) / gamma_lv, cos
+theta is close to linear in a wall's attraction, where theta itself rises like a square
+root from the wetting transition (theta = 0), too steeply for an interpolant in theta.
 """
 
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from scipy.interpolate import PchipInterpolator
 
 from .errors import CalibrationError
 from .scene import read_toml
@@ -47,24 +51,25 @@ class Table:
 
     def a_sw(self, theta):
         """A_sw for a contact angle in degrees; outside the table's range a CalibrationError."""
-        from scipy.interpolate import PchipInterpolator
-
         lo, hi = self.theta_range
         if not lo <= theta <= hi:
             raise CalibrationError(f"theta = {theta:g} deg is outside the calibrated range {lo:g}..{hi:g} deg "
                                    f"of {self.path}")
-        order = np.argsort(self.theta)
-        return float(PchipInterpolator(self.theta[order], self.A_sw[order])(theta))
+        c = np.cos(np.radians(self.theta))
+        order = np.argsort(c)
+        return float(PchipInterpolator(c[order], self.A_sw[order])(np.cos(np.radians(theta))))
 
     def theta_of(self, a_sw):
-        """The calibrated contact angle of A_sw (PCHIP through the points), degrees."""
-        from scipy.interpolate import PchipInterpolator
+        """The calibrated contact angle of A_sw, degrees (nan outside the table)."""
+        return float(np.degrees(np.arccos(np.clip(self.cos_theta(a_sw), -1.0, 1.0))))
 
+    def cos_theta(self, a_sw):
+        """cos theta of A_sw (the table's interpolant), nan outside the table; a_sw may be
+        an array."""
         order = np.argsort(self.A_sw)
-        lo, hi = self.A_sw[order[0]], self.A_sw[order[-1]]
-        if not lo <= a_sw <= hi:
-            return float("nan")
-        return float(PchipInterpolator(self.A_sw[order], self.theta[order])(a_sw))
+        A = self.A_sw[order]
+        out = PchipInterpolator(A, np.cos(np.radians(self.theta[order])))(a_sw)
+        return np.where((np.asarray(a_sw) >= A[0]) & (np.asarray(a_sw) <= A[-1]), out, np.nan)
 
     def check_liquid(self, fluid, key="wetting.calibration"):
         """A CalibrationError naming the first fluid key that differs from the table's liquid."""

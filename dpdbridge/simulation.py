@@ -295,6 +295,7 @@ class Simulation:
         if drive is not None and drive.free_gap is not None:
             drive.restore(output.read_observable(h5, "qs_pad_z")[1], output.read_observable(h5, "qs_pad_dz")[1])
             drive.attach(self.walls, self.state)
+            self.forcefield.density(self.state, self.neighbours)   # the walls' fields with the pad where it is
 
     def check_health(self, stuck=0):
         """Stop with a RunError, saying what happened and what to change, when the step

@@ -25,11 +25,12 @@ def fluid_temperature(sim):
     return float((v * v).sum() / (3 * v.shape[0] - 3))
 
 
-@pytest.mark.parametrize("model", ["smooth", "particles"])
-@pytest.mark.parametrize("a_sw", [-100.0, -40.0, -5.0])
+@pytest.mark.parametrize("model, a_sw", [("smooth", -100.0), ("smooth", -40.0), ("smooth", -5.0),
+                                         ("particles", -80.0), ("particles", -40.0), ("particles", -5.0)])
 def test_complete_wetting_and_strongly_non_wetting_walls_run_cleanly(a_sw, model):
-    """A film (a dense adsorbed layer), the liquid's own attraction, and a nearly inert
-    wall (the droplet beads up, theta > 150 deg)."""
+    """A film (a dense adsorbed layer: A_sw 2.5 and 2 times the liquid's own on smooth and
+    particle walls), the liquid's own attraction, and a nearly inert wall (the droplet
+    beads up, theta > 150 deg)."""
     sim = run_steps(DROPLET, 400, f"wetting.A_sw={a_sw}", f"walls.model={model!r}")
     assert fluid_inside(sim) == 0
     assert abs(fluid_temperature(sim) - 1.0) < 0.1

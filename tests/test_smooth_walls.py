@@ -173,8 +173,8 @@ def test_a_flat_smooth_wall_exerts_no_tangential_force_on_a_resting_liquid(tmp_p
     path = tmp_path / "d.h5"
     simulation.run(scenes.parse(DROPLET, overrides=["run.steps=3000", "run.equilibration=500"]), path)
     with output.open_run(path) as h5:
-        cons = h5["observables"]["force_wall_conservative"]["value"][:]
-        full = h5["observables"]["force_wall"]["value"][:]
+        cons = output.read_observable(h5, "force_wall_conservative")[1]
+        full = output.read_observable(h5, "force_wall")[1]
     assert np.abs(cons[:, :2]).max() == 0.0
     for d in (0, 1):
         b = block_average(full[:, d])

@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from analysis import study as study_analysis
-from analysis.calibration import fit_table
+from analysis.calibration import droplet_point, fit_table, young_point
+from analysis.slit import young_angle
 from dpdbridge import calibration, estimate, scene as scenes, simulation
 from dpdbridge.commands import study
 from dpdbridge.commands.sweep import Job
@@ -18,26 +19,70 @@ def _r(a, theta, err=1.0, film=False, converged=True):
     return {"A_sw": a, "contact_angle": theta, "contact_angle_err": err, "film": film, "converged": converged}
 
 
-def test_fit_table_keeps_converged_points_and_the_weakest_film():
-    rs = [_r(-50, 0.0, 0.0, film=True), _r(-45, 0.0, 0.0, film=True), _r(-40, 35.0, converged=False),
-          _r(-30, 70.0), _r(-20, 130.0), _r(-35, float("nan"))]
-    A, th, err, n = fit_table(rs)
-    assert A.tolist() == [-45, -30, -20]
-    assert th.tolist() == [0.0, 70.0, 130.0]
+def _p(a, theta, err=1.0, film=False, converged=True):
+    """A table point from one droplet result, taken as both sides."""
+    r = _r(a, theta, err, film, converged)
+    return droplet_point(r, r)
+
+
+def test_both_sides_of_a_droplet_make_one_point_with_their_difference_in_its_error():
+    p = droplet_point(_r(-40, 101.0, 0.6), _r(-40, 97.0, 0.8))
+    assert p["theta"] == pytest.approx(99.0) and p["theta_advancing"] == 101.0 and p["theta_receding"] == 97.0
+    assert p["theta_err"] == pytest.approx(np.sqrt(0.25 * (0.36 + 0.64) + 4.0))
+    one = droplet_point(_r(-40, 101.0, 0.6), _r(-40, 80.0, 0.8, converged=False))   # a side still drifting
+    assert one["theta"] == 101.0 and np.isnan(one["theta_receding"])
+    assert droplet_point(_r(-40, float("nan")), None) is None
+
+
+def test_fit_table_keeps_usable_points_and_the_weakest_film():
+    ps = [_p(-50, 0.0, 0.0, film=True), _p(-45, 0.0, 0.0, film=True), _p(-40, 35.0, converged=False),
+          _p(-30, 70.0), _p(-20, 130.0), _p(-35, float("nan")), young_point(-47, 12.0, 1.5)]
+    cols, n = fit_table(ps)
+    assert cols["A_sw"] == [-45, -30, -20] and cols["theta"] == [0.0, 70.0, 130.0]
     assert n.tolist() == [1, 1, 1]
+    cols, _ = fit_table([young_point(-47, 12.0, 1.5), _p(-30, 70.0)])
+    assert cols["method"] == ["young", "droplet"] and np.isnan(cols["theta_advancing"][0])
 
 
 def test_fit_table_pools_angles_that_fall_into_their_weighted_mean():
-    rs = [_r(-36, 45.0, 1.0), _r(-35, 55.0, 1.0), _r(-34, 53.0, 1.0), _r(-33, 68.0, 1.0)]
-    A, th, err, n = fit_table(rs)
+    ps = [_p(-36, 45.0, 1.0), _p(-35, 55.0, 1.0), _p(-34, 53.0, 1.0), _p(-33, 68.0, 1.0)]
+    cols, n = fit_table(ps)
+    A, th, err = (np.array(cols[k]) for k in ("A_sw", "theta", "theta_err"))
     assert n.tolist() == [1, 2, 1]
-    assert A[1] == pytest.approx(-34.5) and th[1] == pytest.approx(54.0) and err[1] == pytest.approx(2 ** -0.5)
+    # each point has both sides of error 1: 1/sqrt(2); two pooled: 1/2
+    assert A[1] == pytest.approx(-34.5) and th[1] == pytest.approx(54.0) and err[1] == pytest.approx(0.5)
     assert np.all(np.diff(th) > 0)
     # a violation that reaches back pools three points
-    A, th, err, n = fit_table([_r(-30, 60.0), _r(-29, 62.0), _r(-28, 50.0, 0.5)])
-    assert n.tolist() == [3] and th[0] == pytest.approx((60 + 62 + 4 * 50) / 6)
+    cols, n = fit_table([_p(-30, 60.0), _p(-29, 62.0), _p(-28, 50.0, 0.5)])
+    assert n.tolist() == [3] and cols["theta"][0] == pytest.approx((60 + 62 + 4 * 50) / 6)
     with pytest.raises(ValueError, match="a table needs 2"):
-        fit_table([_r(-30, 60.0)])
+        fit_table([_p(-30, 60.0)])
+
+
+def test_the_young_route_angle_from_two_films():
+    """cos theta = 1 + (S_bottom - S_both) / gamma; beyond 1, complete wetting."""
+    bottom = {"surface_excess": 10.0, "surface_excess_err": 0.03}
+    th, err, c, c_err = young_angle(bottom, {"surface_excess": 11.0, "surface_excess_err": 0.04}, 7.5, 0.08)
+    assert c == pytest.approx(1 - 1 / 7.5) and th == pytest.approx(np.degrees(np.arccos(1 - 1 / 7.5)))
+    assert c_err == pytest.approx(np.hypot(0.05 / 7.5, 0.08 / 7.5 ** 2))
+    th, err, c, _ = young_angle(bottom, {"surface_excess": 9.9, "surface_excess_err": 0.04}, 7.5, 0.08)
+    assert th == 0.0 and c > 1 and err == 0.0                    # complete wetting, beyond its error
+    th, err, c, c_err = young_angle(bottom, {"surface_excess": 9.97, "surface_excess_err": 0.04}, 7.5, 0.08)
+    assert th == 0.0 and err == pytest.approx(np.degrees(np.arccos(c - c_err)))   # within it of partial wetting
+
+
+def test_the_table_interpolates_cos_theta_near_complete_wetting(tmp_path):
+    """Where theta rises from 0 like a square root of A_sw, the interpolant in cos theta
+    puts 10 degrees where a straight line in cos theta does."""
+    A = np.array([-64.0, -62.0, -60.0, -40.0])
+    cos = 1.0 + 0.05 * (A + 64.0) * (-1.0)      # cos theta = 1 at -64, linear in A
+    cos[-1] = -0.3
+    th = np.degrees(np.arccos(np.clip(cos, -1, 1)))
+    p = tmp_path / "t.toml"
+    p.write_text(calibration.dumps({"A_sw": A, "theta": th, "theta_err": np.ones(4)},
+                                   {"A": -40.0}, {"model": "smooth", "density": 2.0}, (7.5, 0.08, "x"), "x"))
+    t = calibration.load(str(p))
+    assert t.a_sw(10.0) == pytest.approx(-64.0 + (1 - np.cos(np.radians(10.0))) / 0.05, abs=0.02)
 
 
 def test_a_table_round_trips(tmp_path):
@@ -82,8 +127,10 @@ def test_a_fidelity_preset_on_the_command_line_beats_the_scene_but_not_other_ove
 
 
 def test_export_xyz_writes_every_frame(tmp_path):
+    """Every frame, species by name (a particle wall's particles as 'wall')."""
     run = tmp_path / "d.h5"
-    simulation.run(scenes.parse(DROPLET, overrides=["run.steps=100", "output.checkpoint=50"]), run)
+    simulation.run(scenes.parse(DROPLET, overrides=["run.steps=100", "output.checkpoint=50", "walls.model='particles'"]),
+                   run)
     out = tmp_path / "d.xyz"
     assert export_xyz(run, out) == 3
     lines = out.read_text().splitlines()

@@ -222,23 +222,25 @@ def test_resume_mid_protocol_is_the_straight_run(tmp_path, model):
 @pytest.mark.parametrize("model", MODELS)
 def test_contact_lines_start_at_the_pad_edges_and_force_restores(tmp_path, model):
     """At u = 0 the contact lines are at the pad edges (within two bins) and the mean
-    lateral force is zero within 3 standard errors; at u = h/2 it opposes u."""
+    lateral force (analysis.bridge's F: the conservative force on smooth walls, the full
+    one on particle walls) is zero within 3 standard errors; at u = 2.5 (R2, about
+    -40 kT/r_c) it opposes u.  Particle walls' force is 10x noisier: they sample longer."""
     from analysis.blocking import block_average
 
-    text = BRIDGE.replace("sampling = 200", "sampling = 2000").replace("du = 1.0", "du = 1.5").replace(
-        "u_end = 2.0", "u_end = 1.5")
-    if model == "smooth":   # its force's error is 10x smaller: it sees the block's relaxation into a bridge
+    sampling = 2000 if model == "smooth" else 4000
+    text = BRIDGE.replace("sampling = 200", f"sampling = {sampling}").replace("du = 1.0", "du = 2.5").replace(
+        "u_end = 2.0", "u_end = 2.5")
+    if model == "smooth":   # its force's small error sees the block's relaxation into a bridge
         text = text.replace("equilibration = 200", "equilibration = 1000")
     path = tmp_path / "b.h5"
     simulation.run(scenes.parse(text, overrides=MODELS[model]), path)
     from dpdbridge import output
-    force = "force_{}_conservative" if model == "smooth" else "force_{}"    # analysis.bridge's F
+    force = "force_{}_conservative" if model == "smooth" else "force_{}"
     with output.open_run(path) as h5:
-        o = h5["series"]
-        stage = o["stage"]["value"][:]
-        ft = o[force.format("top")]["value"][:, 0]
-        fb = o[force.format("bottom")]["value"][:, 0]
-        cl = o["qs_contact_lines"]["value"][:]
+        stage = output.read_observable(h5, "stage")[1]
+        ft = output.read_observable(h5, force.format("top"))[1][:, 0]
+        fb = output.read_observable(h5, force.format("bottom"))[1][:, 0]
+        cl = output.read_observable(h5, "qs_contact_lines")[1]
     anti = 0.5 * (ft - fb)
     at0 = block_average(anti[stage == 0])
     at1 = block_average(anti[stage == 1])

@@ -22,7 +22,7 @@ from analysis import droplet, slit
 from analysis.calibration import droplet_point, fit_table, plot, young_point
 
 from .. import INPUTS, calibration, output, scene as scenes
-from ..errors import CalibrationError, SceneError
+from ..errors import SceneError
 from .errors import CommandError
 from .sweep import Job, cost, logger, run_jobs, steps_done
 
@@ -70,9 +70,11 @@ def _check_scene(path, overrides, kind):
 
 
 def _included(paths, scene):
-    """Droplet results of finished runs of the same liquid and wall model, each taken as
-    the side its start says (a start steeper than its angle spreads)."""
-    out = []
+    """{A_sw: {"advancing": [results], "receding": [results]}} of finished droplet runs of
+    the same liquid and wall model (their friction may differ: it changes the dynamics,
+    not the angle), each taken as the side its start says (a start steeper than its
+    angle spreads)."""
+    out = {}
     for p in paths:
         with output.open_run(p) as h5:
             other = scenes.parse(h5["parameters"].attrs["scene"], origin=f"{p}:/parameters/scene")
@@ -86,8 +88,9 @@ def _included(paths, scene):
                                  f"{scene['walls'][k]!r}")
         r = droplet.analyze(p, discard=other["run"]["equilibration"])
         r["included"] = str(p)
-        spreading = other["geometry"]["initial_angle"] > r["contact_angle"]
-        out.append(droplet_point(r if spreading else None, None if spreading else r))
+        theta = 0.0 if r["film"] else r["contact_angle"]
+        side = "advancing" if other["geometry"]["initial_angle"] > theta else "receding"
+        out.setdefault(r["A_sw"], {"advancing": [], "receding": []})[side].append(r)
     return out
 
 
@@ -121,20 +124,24 @@ def main(args):
     def result(job, analyze, discard):
         return None if job.name in failed else analyze(job.path, discard=discard)
 
-    points, unconverged = [], []
+    unconverged = []
     eq = scene["run"]["equilibration"]
+    sides = _included(args.include or [], scene)
     for a, (spread, retract) in drops.items():
         ra, rr = result(spread, droplet.analyze, eq), result(retract, droplet.analyze, eq)
-        for side, r in (("spreading", ra), ("retracting", rr)):
-            if r is None:
-                continue
-            log(f"A_sw = {a:7.2f} {side:10s}: " + ("film (complete wetting)" if r["film"] else
-                f"theta = {r['contact_angle']:6.2f} +- {r['contact_angle_err']:.2f} deg"
-                + ("  (still drifting: left out)" if r.get("converged") is False else "")))
-            if r.get("converged") is False:
-                unconverged.append((a, r["block_angles"][-1]))
-        points.append(droplet_point(ra, rr))
-    points += _included(args.include or [], scene)
+        got = sides.setdefault(a, {"advancing": [], "receding": []})
+        got["advancing"] += [ra] if ra is not None else []
+        got["receding"] += [rr] if rr is not None else []
+    for a in sorted(sides):
+        for side in ("advancing", "receding"):
+            for r in sides[a][side]:
+                log(f"A_sw = {a:7.2f} {side:10s}: " + ("film (complete wetting)" if r["film"] else
+                    f"theta = {r['contact_angle']:6.2f} +- {r['contact_angle_err']:.2f} deg"
+                    + ("  (still drifting: left out)" if r.get("converged") is False else "")
+                    + (f"  ({r['included']})" if "included" in r else "")))
+                if r.get("converged") is False:
+                    unconverged.append((a, r["block_angles"][-1]))
+    points = [droplet_point(s["advancing"], s["receding"]) for s in sides.values()]
     gamma, gamma_err = (args.surface_tension if args.surface_tension else (float("nan"), float("nan")))
     droplet_a = {p["A_sw"] for p in points if p is not None}
     overlap = {"A_sw": [], "theta_young": [], "theta_young_err": [], "theta_droplet": [], "theta_droplet_err": []}
@@ -163,8 +170,9 @@ def main(args):
     st = (gamma, gamma_err, args.surface_tension_source) if args.surface_tension else (np.nan, np.nan, "not given")
     command = "dpdbridge calibrate " + " ".join(shlex.quote(a) for a in sys.argv[2:]) if len(sys.argv) > 2 else \
         "dpdbridge calibrate"
-    spent = [cost(j.path) for j in jobs]
-    extra = {"runs": len(jobs) + len(args.include or []), "steps_per_run": sorted({steps_done(j.path) for j in jobs}),
+    spent = [cost(p) for p in [j.path for j in jobs] + [Path(p) for p in args.include or []]]
+    extra = {"runs": len(jobs) + len(args.include or []),
+             "steps_per_run": sorted({steps_done(p) for p in [j.path for j in jobs] + list(args.include or [])}),
              "runs_per_point": [int(n) for n in pooled]}
     if all(c["cpu_s"] > 0 for c in spent):
         extra["cpu_seconds_all_runs"] = round(sum(c["cpu_s"] for c in spent), 1)
