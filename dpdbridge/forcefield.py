@@ -99,7 +99,7 @@ class ForceField:
         """The many-body density pass into out [n]; None (and no pass) for plain DPD."""
         if not self.fluid.many_body:
             return None
-        kernels.local_density(pos, nl.count, nl.index, self.box, self.half, self.fluid.r_d, self.kernel_id, out)
+        kernels.local_density(pos, nl, self.box, self.half, self.fluid.r_d, self.kernel_id, out)
         return out
 
     def density(self, st, nl):
@@ -122,13 +122,13 @@ class ForceField:
         if st.force is None or st.force.shape != st.pos.shape:
             st.force = np.empty_like(st.pos)
         vel = st.vel if vel_dissipative is None else vel_dissipative
-        args = (st.pos, vel, st.species, st.tag, nl.count, nl.index, self.box, self.half, self.A, f.r_c, rho, f.B,
-                f.r_d, thermo, self.key, st.step)
-        kernels.pair_forces(*args, st.force)
+        args = (st.pos, vel, st.species, st.tag, nl, self.box, self.half, self.A, f.r_c, rho, f.B, f.r_d, thermo,
+                self.key, st.step)
+        kernels.pair_pass(*args, st.force, None, None, None, None)
         if self.walls is not None:
             self.walls.add_forces(st)
         if virial is not None:
-            kernels.pair_virial(*args, virial)
+            kernels.pair_pass(*args, None, virial, None, None, None)
         if self.gravity is not None:
             nf = st.n if self.walls is None else self.walls.n_fluid
             st.force[:nf] += self.gravity
@@ -140,8 +140,8 @@ class ForceField:
         rho = self.local_density(st.pos, nl, np.empty(st.n) if f.many_body else None)
         if self.walls is not None:
             self.walls.add_density(st, rho)
-        u = kernels.potential_energy(st.pos, st.species, nl.count, nl.index, self.box,
-                                     self.half, self.A, f.r_c, rho, f.B, f.r_d)
+        u = kernels.potential_energy(st.pos, st.species, nl.rows, self.box, self.half, self.A, f.r_c, rho, f.B,
+                                     f.r_d)
         if self.walls is not None:
             u += self.walls.energy(st)
         if self.gravity is not None:

@@ -107,7 +107,7 @@ class Shardlow:
         self.ff.compute(st, nl)
 
     def pair_thermostat(self, st):
-        """(thermo, velocity) of the thermostat's pair forces as kernels.pair_forces takes
+        """(thermo, velocity) of the thermostat's pair forces as kernels.pair_pass takes
         them: none here (the sweep integrates them), and the velocities."""
         return None, st.vel
 
@@ -152,7 +152,7 @@ class ModifiedVelocityVerlet:
         ff.compute(st, nl, thermo=self.thermo)
 
     def pair_thermostat(self, st):
-        """(thermo, velocity) of the thermostat's pair forces as kernels.pair_forces takes
+        """(thermo, velocity) of the thermostat's pair forces as kernels.pair_pass takes
         them: [gamma, sigma, 1/sqrt(dt)] and the predicted velocities of the last step."""
         if self.thermo is None or self._vpred is None:
             return self.thermo, st.vel

@@ -23,9 +23,15 @@ Optional terms are passed as ``None`` to leave them out: numba prunes a branch o
 argument that is ``None`` at compile time, so a scene without the many-body term, the
 thermostat or a virial request gets a kernel in which that code does not exist.
 
+Every kernel reads the half neighbour list nl (a neighbours.NeighbourList: each pair
+once) and adds a pair's contribution to both its particles: colour by colour, the slabs
+of one colour in parallel (they touch disjoint particles), each slab's rows in order,
+each row in order.  No two threads write one particle, and each sum runs in the order the
+list fixes, so the results do not depend on the thread count.
+
 Arrays: pos, vel, force [n, 3] float64; species [n] int64; tag [n] int64 (permanent
-particle ids that key the random numbers); count [n], index [n, cap] the neighbour list (row i: index[i, :count[i]]);
-box [3] lengths; half [3] L/2 along periodic axes and inf along the others.
+particle ids that key the random numbers); box [3] lengths; half [3] L/2 along periodic
+axes and inf along the others.
 """
 
 import math
@@ -71,6 +77,23 @@ def _distance2(pos, i, j, box, half):
 
 
 @njit(cache=True, inline="always")
+def _closeness(pos, i, j, box, half, cut2, inv_cut):
+    """1 - r/r_cut of the pair (i, j) closer than r_cut, else 0: the weights w_c and w_d."""
+    r2 = _distance2(pos, i, j, box, half)
+    if r2 < cut2:
+        return 1.0 - math.sqrt(r2) * inv_cut
+    return 0.0
+
+
+@njit(cache=True, inline="always")
+def _add_vector(a, i, g, x, y, z):
+    """a[i] += g (x, y, z)."""
+    a[i, 0] += g * x
+    a[i, 1] += g * y
+    a[i, 2] += g * z
+
+
+@njit(cache=True, inline="always")
 def _add_outer(virial, i, c, g, ex, ey, ez):
     """virial[i, c:c+6] += g e (x) e, as xx, yy, zz, xy, xz, yz."""
     virial[i, c] += g * ex * ex
@@ -81,27 +104,41 @@ def _add_outer(virial, i, c, g, ex, ey, ez):
     virial[i, c + 5] += g * ey * ez
 
 
+def _by_colour(kernel, nl, *args):
+    """kernel(slabs, nl.rows, *args) for the slabs of each colour of the list nl in turn:
+    the order every kernel that adds a pair to both its particles runs in (module docstring)."""
+    for slabs in nl.colours:
+        kernel(slabs, nl.rows, *args)
+
+
 @njit(cache=True, parallel=True, fastmath=FASTMATH)
-def local_density(pos, count, index, box, half, r_d, kernel, rho):
-    """rho[i] = sum_j W(|r_ij|), the many-body density pass.  Writes into rho [n]."""
-    n = pos.shape[0]
+def _density_colour(slabs, rows, pos, box, half, r_d, kernel, rho):
+    slab_start, members, row_start, row_end, index = rows
     rd2 = r_d * r_d
     inv_rd = 1.0 / r_d
-    if kernel == WARREN:
-        norm = 15.0 / (2.0 * math.pi * r_d ** 3)
-    else:
-        norm = 105.0 / (16.0 * math.pi * r_d ** 3)
-    for i in prange(n):
-        s = 0.0
-        for k in range(count[i]):
-            r2 = _distance2(pos, i, index[i, k], box, half)
-            if r2 < rd2:
-                q = 1.0 - math.sqrt(r2) * inv_rd
-                if kernel == WARREN:
-                    s += q * q
-                else:
-                    s += (4.0 - 3.0 * q) * q * q * q
-        rho[i] = norm * s
+    for t in prange(slabs.shape[0]):
+        s = slabs[t]
+        for m in range(slab_start[s], slab_start[s + 1]):
+            i = members[m]
+            rho_i = 0.0
+            for k in range(row_start[m], row_end[m]):
+                j = index[k]
+                q = _closeness(pos, i, j, box, half, rd2, inv_rd)
+                if q > 0.0:
+                    if kernel == WARREN:
+                        w = q * q
+                    else:
+                        w = (4.0 - 3.0 * q) * q * q * q
+                    rho_i += w
+                    rho[j] += w
+            rho[i] += rho_i
+
+
+def local_density(pos, nl, box, half, r_d, kernel, rho):
+    """rho[i] = sum_j W(|r_ij|), the many-body density pass.  Writes into rho [n]."""
+    rho[:] = 0.0
+    _by_colour(_density_colour, nl, pos, box, half, r_d, kernel, rho)
+    rho *= 15.0 / (2.0 * math.pi * r_d ** 3) if kernel == WARREN else 105.0 / (16.0 * math.pi * r_d ** 3)
 
 
 @njit(cache=True, inline="always")
@@ -128,158 +165,137 @@ def _pair_scalar(pos, vel, species, tag, i, j, box, half, A, rc2, inv_rc, rho, B
 
 
 @njit(cache=True, parallel=True, fastmath=FASTMATH)
-def pair_forces(pos, vel, species, tag, count, index, box, half, A, r_c,
-                rho, B, r_d, thermo, key, step, force):
-    """Pair forces of the MDPD model, written into force [n, 3].
+def _pair_colour(slabs, rows, pos, vel, species, tag, box, half, A, r_c, rho, B, r_d, thermo, key, step,
+                 force, virial, wall_from, wall_cons, wall_therm):
+    slab_start, members, row_start, row_end, index = rows
+    rc2 = r_c * r_c
+    inv_rc = 1.0 / r_c
+    inv_rd = 1.0 / r_d
+    for t in prange(slabs.shape[0]):
+        s = slabs[t]
+        for m in range(slab_start[s], slab_start[s + 1]):
+            i = members[m]
+            fx = 0.0
+            fy = 0.0
+            fz = 0.0
+            for k in range(row_start[m], row_end[m]):
+                j = index[k]
+                if wall_cons is not None:
+                    if force is None and virial is None and i < wall_from and j < wall_from:
+                        continue  # the walls' forces alone: the fluid's own pairs are not needed
+                inside, r, dx, dy, dz, fc, ft = _pair_scalar(pos, vel, species, tag, i, j, box, half, A, rc2,
+                                                             inv_rc, rho, B, inv_rd, thermo, key, step)
+                if not inside:
+                    continue
+                if force is not None:
+                    f = (fc + ft) / r
+                    fx += f * dx
+                    fy += f * dy
+                    fz += f * dz
+                    _add_vector(force, j, -f, dx, dy, dz)
+                if virial is not None:
+                    ex = dx / r
+                    ey = dy / r
+                    ez = dz / r
+                    _add_outer(virial, i, 0, 0.5 * fc * r, ex, ey, ez)
+                    _add_outer(virial, j, 0, 0.5 * fc * r, ex, ey, ez)
+                    if thermo is not None:
+                        _add_outer(virial, i, 6, 0.5 * ft * r, ex, ey, ez)
+                        _add_outer(virial, j, 6, 0.5 * ft * r, ex, ey, ez)
+                if wall_cons is not None:
+                    # the force on the pair's wall particle: +F_ij if it is i, -F_ij if j
+                    if i >= wall_from:
+                        w = i - wall_from
+                        sign = 1.0
+                    elif j >= wall_from:
+                        w = j - wall_from
+                        sign = -1.0
+                    else:
+                        continue
+                    _add_vector(wall_cons, w, sign * fc / r, dx, dy, dz)
+                    _add_vector(wall_therm, w, sign * ft / r, dx, dy, dz)
+            if force is not None:
+                force[i, 0] += fx
+                force[i, 1] += fy
+                force[i, 2] += fz
+
+
+def pair_pass(pos, vel, species, tag, nl, box, half, A, r_c, rho, B, r_d, thermo, key, step,
+              force, virial, wall_from, wall_cons, wall_therm):
+    """The pair forces of the MDPD model over the list nl, into the outputs given (each
+    None or an array; numba compiles a kernel for each set given, without the code of the
+    others):
+
+    force [n, 3] : the pair force on each particle (overwritten)
+    virial [n, 12] : each particle's half of the pair virial sum_j r_ij (x) F_ij / 2, added:
+        columns 0-5 from the conservative forces, 6-11 from the dissipative and random
+        ones, each as xx, yy, zz, xy, xz, yz
+    wall_cons, wall_therm [n - wall_from, 3] : the conservative and the thermostat pair
+        forces on the wall particles wall_from.. (never paired with each other), overwritten;
+        asked for alone, the pass skips the fluid's own pairs
 
     rho : [n] local densities, or None for plain DPD (no many-body term).
     thermo : [gamma, sigma, 1/sqrt(dt)] or None for no dissipative and random force;
         vel is the velocity the dissipative force sees (the predicted one in MVV).
-    key, step : keys of the pair random numbers (see rng.pair_xi).
+    key, step : keys of the pair random numbers (see rng.pair_xi), one number per pair.
+
+    The virial is asked for in a pass of its own, on sampling steps only: a kernel that
+    also summed the forces would be another compiled kernel, whose force sums might
+    round differently, and the trajectory would depend on what is sampled.
     """
-    rc2 = r_c * r_c
-    inv_rc = 1.0 / r_c
-    inv_rd = 1.0 / r_d
-    for i in prange(pos.shape[0]):
-        fx = 0.0
-        fy = 0.0
-        fz = 0.0
-        for k in range(count[i]):
-            inside, r, dx, dy, dz, fc, ft = _pair_scalar(pos, vel, species, tag, i, index[i, k], box, half, A, rc2,
-                                                         inv_rc, rho, B, inv_rd, thermo, key, step)
-            if inside:
-                f = (fc + ft) / r
-                fx += f * dx
-                fy += f * dy
-                fz += f * dz
-        force[i, 0] = fx
-        force[i, 1] = fy
-        force[i, 2] = fz
+    for out in (force, wall_cons, wall_therm):
+        if out is not None:
+            out[:] = 0.0
+    _by_colour(_pair_colour, nl, pos, vel, species, tag, box, half, A, r_c, rho, B, r_d, thermo, key, step,
+               force, virial, wall_from, wall_cons, wall_therm)
 
 
 @njit(cache=True, parallel=True, fastmath=FASTMATH)
-def pair_virial(pos, vel, species, tag, count, index, box, half, A, r_c,
-                rho, B, r_d, thermo, key, step, virial):
-    """Each particle's half of the pair virial sum_j r_ij (x) F_ij / 2, added to
-    virial [n, 12]: columns 0-5 from the conservative forces, 6-11 from the dissipative
-    and random ones, each as xx, yy, zz, xy, xz, yz.  Same arguments as pair_forces.
-
-    A pass of its own, on sampling steps only: folding it into pair_forces would change
-    how the force sums round, and so make the trajectory depend on what is sampled.
-    """
-    rc2 = r_c * r_c
-    inv_rc = 1.0 / r_c
-    inv_rd = 1.0 / r_d
-    for i in prange(pos.shape[0]):
-        for k in range(count[i]):
-            inside, r, dx, dy, dz, fc, ft = _pair_scalar(pos, vel, species, tag, i, index[i, k], box, half, A, rc2,
-                                                         inv_rc, rho, B, inv_rd, thermo, key, step)
-            if inside:
-                _add_outer(virial, i, 0, 0.5 * fc * r, dx / r, dy / r, dz / r)
-                if thermo is not None:
-                    _add_outer(virial, i, 6, 0.5 * ft * r, dx / r, dy / r, dz / r)
-
-
-@njit(cache=True, parallel=True, fastmath=FASTMATH)
-def rows_force_split(first, pos, vel, species, tag, count, index, box, half, A, r_c,
-                     rho, B, r_d, thermo, key, step, fcons, ftherm):
-    """The pair forces on particles first.. (the wall particles), conservative and
-    thermostat parts apart: fcons, ftherm [n - first, 3].  Same arguments as pair_forces."""
-    rc2 = r_c * r_c
-    inv_rc = 1.0 / r_c
-    inv_rd = 1.0 / r_d
-    for m in prange(pos.shape[0] - first):
-        i = first + m
-        cx = 0.0
-        cy = 0.0
-        cz = 0.0
-        tx = 0.0
-        ty = 0.0
-        tz = 0.0
-        for k in range(count[i]):
-            inside, r, dx, dy, dz, fc, ft = _pair_scalar(pos, vel, species, tag, i, index[i, k], box, half, A, rc2,
-                                                         inv_rc, rho, B, inv_rd, thermo, key, step)
-            if inside:
-                cx += fc / r * dx
-                cy += fc / r * dy
-                cz += fc / r * dz
-                tx += ft / r * dx
-                ty += ft / r * dy
-                tz += ft / r * dz
-        fcons[m, 0] = cx
-        fcons[m, 1] = cy
-        fcons[m, 2] = cz
-        ftherm[m, 0] = tx
-        ftherm[m, 1] = ty
-        ftherm[m, 2] = tz
-
-
-@njit(cache=True, parallel=True, fastmath=FASTMATH)
-def potential_energy(pos, species, count, index, box, half, A, r_c, rho, B, r_d):
+def potential_energy(pos, species, rows, box, half, A, r_c, rho, B, r_d):
     """U = sum_pairs A r_c w_c^2 / 2 + sum_i (pi B r_d^4 / 30) rho_i^2 (Warren kernel).
 
-    rho is None for plain DPD.  Each pair is seen from both sides, hence the 1/4.
+    rho is None for plain DPD; rows: a neighbours.Rows.  A sum with no scatter, so no
+    colours: each row adds up into its own slot, in parallel, and the slots are summed in order.
     """
+    slab_start, members, row_start, row_end, index = rows
     n = pos.shape[0]
     rc2 = r_c * r_c
     inv_rc = 1.0 / r_c
-    e = np.zeros(n)
-    for i in prange(n):
+    e = np.empty(n)
+    for m in prange(n):
+        i = members[m]
         si = species[i]
         s = 0.0
-        for k in range(count[i]):
-            j = index[i, k]
-            r2 = _distance2(pos, i, j, box, half)
-            if r2 < rc2:
-                wc = 1.0 - math.sqrt(r2) * inv_rc
-                s += A[si, species[j]] * wc * wc
-        e[i] = 0.25 * r_c * s
+        for k in range(row_start[m], row_end[m]):
+            j = index[k]
+            wc = _closeness(pos, i, j, box, half, rc2, inv_rc)
+            s += A[si, species[j]] * wc * wc
+        e[m] = 0.5 * r_c * s
         if rho is not None:
-            e[i] += math.pi * B * r_d ** 4 / 30.0 * rho[i] * rho[i]
-    return e.sum()
+            e[m] += math.pi * B * r_d ** 4 / 30.0 * rho[i] * rho[i]
+    # a plain loop, not e.sum(): numba would split that sum by thread
+    u = 0.0
+    for m in range(n):
+        u += e[m]
+    return u
 
 
 @njit(cache=True, parallel=True, fastmath=FASTMATH)
-def sweep_rows(xslab, count, index, nslab, periodic_x, sweep_count, sweep_index):
-    """The pairs each particle updates in the Shardlow sweep, from the full list.
-
-    Particle i in x-slab s updates the pairs (i, j) with j in s and j > i, or j in slab
-    s + 1.  Slabs are the x-columns of the cell grid (width >= r_c + skin) at the time of
-    the list build, so a pair within r_c at any later step before the next build is in
-    the same or adjacent slabs and is updated exactly once.  A row longer than
-    sweep_index's capacity is reported by sweep_count > capacity.
-    """
-    for i in prange(count.shape[0]):
-        s = xslab[i]
-        nxt = s + 1
-        if nxt == nslab:
-            nxt = 0 if periodic_x else -1
-        k2 = 0
-        cap = sweep_index.shape[1]
-        for k in range(count[i]):
-            j = index[i, k]
-            sj = xslab[j]
-            if k2 < cap:
-                sweep_index[i, k2] = j
-            k2 += ((sj == s) & (j > i)) | (sj == nxt)
-        sweep_count[i] = k2
-
-
-@njit(cache=True, parallel=True, fastmath=FASTMATH)
-def _ou_sweep_colour(tasks, slab_start, members, pos, vel, tag, sweep_count, sweep_index, box, half, r_c,
-                     gamma, kT, dt, key, step, virial, solid_from, wall_impulse):
+def _sweep_colour(slabs, rows, pos, vel, tag, box, half, r_c, gamma, kT, dt, key, step, virial, solid_from,
+                  wall_impulse):
+    slab_start, members, row_start, row_end, index = rows
     rc2 = r_c * r_c
     inv_rc = 1.0 / r_c
-    for t in prange(tasks.shape[0]):
-        s = tasks[t]
+    for t in prange(slabs.shape[0]):
+        s = slabs[t]
         for m in range(slab_start[s], slab_start[s + 1]):
             i = members[m]
             # only this row changes v_i while it runs: keep it in registers
             vix = vel[i, 0]
             viy = vel[i, 1]
             viz = vel[i, 2]
-            for k in range(sweep_count[i]):
-                j = sweep_index[i, k]
+            for k in range(row_start[m], row_end[m]):
+                j = index[k]
                 dx, dy, dz = _separation(pos, i, j, box, half)
                 r2 = dx * dx + dy * dy + dz * dz
                 if r2 >= rc2 or r2 == 0.0:
@@ -302,30 +318,22 @@ def _ou_sweep_colour(tasks, slab_start, members, pos, vel, tag, sweep_count, swe
                         a1 = math.exp(-gamma * wc * wc * dt)
                         dq = q * (a1 - 1.0) + math.sqrt(kT * (1.0 - a1 * a1)) * xi
                         if i >= solid_from:
-                            vel[j, 0] -= dq * ex
-                            vel[j, 1] -= dq * ey
-                            vel[j, 2] -= dq * ez
+                            _add_vector(vel, j, -dq, ex, ey, ez)
                             if wall_impulse is not None:
-                                wall_impulse[i, 0] += dq * ex
-                                wall_impulse[i, 1] += dq * ey
-                                wall_impulse[i, 2] += dq * ez
+                                _add_vector(wall_impulse, i, dq, ex, ey, ez)
                         else:
                             vix += dq * ex
                             viy += dq * ey
                             viz += dq * ez
                             if wall_impulse is not None:
-                                wall_impulse[j, 0] -= dq * ex
-                                wall_impulse[j, 1] -= dq * ey
-                                wall_impulse[j, 2] -= dq * ez
+                                _add_vector(wall_impulse, j, -dq, ex, ey, ez)
                         continue
                 a = math.exp(-2.0 * gamma * wc * wc * dt)
                 h = 0.5 * (q * (a - 1.0) + math.sqrt(2.0 * kT * (1.0 - a * a)) * xi)
                 vix += h * ex
                 viy += h * ey
                 viz += h * ez
-                vel[j, 0] -= h * ex
-                vel[j, 1] -= h * ey
-                vel[j, 2] -= h * ez
+                _add_vector(vel, j, -h, ex, ey, ez)
                 if virial is not None:
                     # the impulse h e over dt is a pair force; r_ij (x) F_ij, half to each
                     g = 0.5 * h / dt * r
@@ -336,31 +344,17 @@ def _ou_sweep_colour(tasks, slab_start, members, pos, vel, tag, sweep_count, swe
             vel[i, 2] = viz
 
 
-def slab_colours(nslab, periodic_x):
-    """Colour the x-slabs so that the slabs of one colour touch disjoint particles.
-
-    Slab s updates pairs inside s and between s and s+1; two slabs two apart are
-    independent.  With periodic x and an odd count, the last slab gets a colour of its own.
-    """
-    s = np.arange(nslab)
-    if periodic_x and nslab % 2 == 1:
-        return [s[:-1][0::2], s[1::2], s[-1:]]
-    return [s[0::2], s[1::2]]
-
-
 def ou_sweep(nl, pos, vel, tag, r_c, gamma, kT, dt, key, step, virial=None, solid_from=None, wall_impulse=None):
     """One Shardlow sweep: every pair's dissipative+random update over dt, in turn.
 
     The pair updates are applied one after another (each sees the velocities the previous
-    ones left), in an order fixed by the neighbour list: x-slabs by colour, then particles
-    by index, then neighbours by index.  Slabs of one colour run in parallel, touching
-    disjoint particles, so the result does not depend on the thread count.  Conserves
-    momentum pair by pair.  nl is a NeighbourList built with sweep=True.
+    ones left), in the order of the neighbour list nl: colour by colour, the slabs of a
+    colour in parallel (touching disjoint particles), each slab's rows in order.  The
+    result does not depend on the thread count.  Conserves momentum pair by pair.
 
     solid_from : index of the first wall particle (walls are stored after the fluid), or
         None without solids; wall_impulse [n, 3] (or None) accumulates the impulse each
         wall particle takes from the fluid in this sweep.
     """
-    for tasks in nl.sweep_colours:
-        _ou_sweep_colour(tasks, nl.slab_start, nl.slab_members, pos, vel, tag, nl.sweep_count, nl.sweep_index,
-                         nl.box, nl.half, r_c, gamma, kT, dt, key, step, virial, solid_from, wall_impulse)
+    _by_colour(_sweep_colour, nl, pos, vel, tag, nl.box, nl.half, r_c, gamma, kT, dt, key, step, virial, solid_from,
+               wall_impulse)

@@ -1,61 +1,82 @@
-"""Verlet neighbour lists with a skin, built from a cell list.
+"""Verlet neighbour lists with a skin, built from a cell list: each pair once, stored in
+an order that lets every kernel add a pair to both its particles without a race.
 
-The list is *full* (each pair appears in the rows of both particles): the neighbours of
-particle i are ``index[i, :count[i]]``, in cell order.  Full rows let every
-force kernel run in parallel over particles with no two threads writing the same
-particle, and each row is summed by one thread in a fixed order, so a run does not
-depend on the thread count.  The vectorised sums do depend on a row's contents (skin
-pairs included), so a resumed run rebuilds its list from the positions of the last build
-(stored with each checkpoint) rather than from the current ones.
+The list's *slabs* are the x-columns of the cell grid (each at least r_c + skin wide).
+Particle i of slab s lists the particles j within r_c + skin that are in slab s with
+j > i, or in slab s + 1 (wrapping around a periodic x): every pair once, in the row of
+one of its two particles.  Rows are stored slab by slab, in increasing particle index
+within a slab (`Rows`).
 
-Cost is linear in N: one counting sort into cells, then a scan of the 27 neighbouring
-cells of each particle.  The list is rebuilt when some particle has moved by more than
-half the skin since the last build (the usual Verlet criterion), so every pair within
-the cutoff is always in it.
+A kernel goes through the rows and adds each pair's contribution to both i and j.  The
+rows of slab s touch the particles of slabs s and s + 1 only, so slabs two apart touch
+disjoint particles: the slabs are coloured (`slab_colours`), and a kernel runs the colours
+in turn, the slabs of one colour in parallel, each slab's rows in order on one thread.
+No two threads write the same particle, and the order of every sum is fixed by the list,
+not by the threads, so a run is bit-for-bit the same on any number of threads.  A
+particle keeps the slab of the last build until the next one, wherever it moves, so the
+colouring holds between builds.  The sums do round according to the list's exact contents
+(skin pairs and slabs included), so a resumed run rebuilds its list from the positions of
+the last build (stored with each checkpoint) rather than from the current ones.
+
+Cost is linear in N: one counting sort into cells, then a scan of 18 cells per particle
+(the 9 of its own x-column, for j > i, and the 9 of the next).  The list is rebuilt when
+some particle has moved by more than half the skin since the last build (the usual Verlet
+criterion), so every pair within the cutoff is always in it.
 """
+
+from collections import namedtuple
 
 import numpy as np
 from numba import njit, prange
 
-from . import kernels
 from .kernels import FASTMATH
 
+Rows = namedtuple("Rows", "slab_start members row_start row_end index")
+Rows.__doc__ = """The half list's arrays as the kernels take them (numba reads a named tuple).
+
+slab_start [nslab + 1], members [n]: the particles of slab s are
+    members[slab_start[s]:slab_start[s + 1]], in increasing index
+row_start, row_end [n]: the row of members[m] is index[row_start[m]:row_end[m]] (int32
+    particle indices, in the order of the cells scanned); rows of one slab are
+    consecutive, with room left between slabs
+"""
+
 
 @njit(cache=True)
-def _cell_coords(pos, box, ncell):
+def _cell_of(pos, box, ncell):
+    """Flat cell index [n] of each particle, cells numbered x-major ((cx ny + cy) nz + cz)."""
     n = pos.shape[0]
-    cc = np.empty((n, 3), dtype=np.int32)
+    out = np.empty(n, dtype=np.int64)
     for i in range(n):
+        c = 0
         for d in range(3):
-            c = int(pos[i, d] / box[d] * ncell[d])
-            if c < 0:
-                c = 0
-            elif c >= ncell[d]:
-                c = ncell[d] - 1
-            cc[i, d] = c
-    return cc
+            k = int(pos[i, d] / box[d] * ncell[d])
+            if k < 0:
+                k = 0
+            elif k >= ncell[d]:
+                k = ncell[d] - 1
+            c = c * ncell[d] + k
+        out[i] = c
+    return out
 
 
 @njit(cache=True)
-def _bin_cells(cc, ncell):
-    """Counting sort of particles into cells; within a cell in increasing index."""
-    n = cc.shape[0]
-    ncells = ncell[0] * ncell[1] * ncell[2]
-    cell_of = np.empty(n, dtype=np.int64)
-    counts = np.zeros(ncells + 1, dtype=np.int64)
+def _counting_sort(key, nbins):
+    """(start [nbins + 1], members [n]): the items of bin b are members[start[b]:start[b + 1]],
+    in increasing index."""
+    n = key.shape[0]
+    start = np.zeros(nbins + 1, dtype=np.int64)
     for i in range(n):
-        c = (cc[i, 0] * ncell[1] + cc[i, 1]) * ncell[2] + cc[i, 2]
-        cell_of[i] = c
-        counts[c + 1] += 1
-    for c in range(ncells):
-        counts[c + 1] += counts[c]
-    fill = counts[:-1].copy()
+        start[key[i] + 1] += 1
+    for b in range(nbins):
+        start[b + 1] += start[b]
+    fill = start[:-1].copy()
     members = np.empty(n, dtype=np.int64)
     for i in range(n):
-        c = cell_of[i]
-        members[fill[c]] = i
-        fill[c] += 1
-    return counts, members
+        b = key[i]
+        members[fill[b]] = i
+        fill[b] += 1
+    return start, members
 
 
 @njit(cache=True, inline="always")
@@ -71,15 +92,16 @@ def _neighbour_cell(c0, d, ncell, periodic):
 
 @njit(cache=True)
 def _stencils(ncell, periodic):
-    """For each cell, its 27 neighbour cells in increasing index order (-1: none)."""
+    """For each cell, the 18 cells its particles' rows scan, in increasing index order
+    (-1: none): the 9 of its own x-column and the 9 of the next one."""
     nc = ncell[0] * ncell[1] * ncell[2]
-    st = np.full((nc, 27), -1, dtype=np.int64)
+    st = np.full((nc, 18), -1, dtype=np.int64)
     for cx0 in range(ncell[0]):
         for cy0 in range(ncell[1]):
             for cz0 in range(ncell[2]):
                 c0 = (cx0 * ncell[1] + cy0) * ncell[2] + cz0
                 k = 0
-                for dx in range(-1, 2):
+                for dx in range(2):
                     cx = _neighbour_cell(cx0, dx, ncell[0], periodic[0])
                     for dy in range(-1, 2):
                         cy = _neighbour_cell(cy0, dy, ncell[1], periodic[1])
@@ -93,54 +115,66 @@ def _stencils(ncell, periodic):
 
 
 @njit(cache=True, parallel=True, fastmath=FASTMATH)
-def _scan(pos, box, half, cell_of, stencil, cell_start, members, rlist2, solid_from, count, index):
-    """Write each particle's neighbours within rlist into its row of index [n, cap], in
-    the order of the cell stencil; count[i] is the row length (> cap: overflow).
+def _scan(pos, box, half, cell_of, column_cells, stencil, cell_start, cell_members, slab_start, members, segment,
+          rlist2, solid_from, row_start, row_end, index):
+    """Write the rows of slab s into its segment index[segment[s]:segment[s + 1]] (see Rows);
+    returns the entries each slab needs [nslab]: more than its segment is an overflow, the
+    entries past the segment's end unwritten.  column_cells: cells per x-column (ny nz).
     solid_from: None, or the first wall particle: two wall particles are never paired."""
     n = pos.shape[0]
-    cap = index.shape[1]
+    nslab = slab_start.shape[0] - 1
     # positions in cell order, so that the scan of a cell reads memory in sequence
     spos = np.empty((n, 3))
-    for m in prange(n):
-        j = members[m]
-        spos[m, 0] = pos[j, 0]
-        spos[m, 1] = pos[j, 1]
-        spos[m, 2] = pos[j, 2]
-    for i in prange(n):
-        xi = pos[i, 0]
-        yi = pos[i, 1]
-        zi = pos[i, 2]
-        k = 0
-        for s in range(27):
-            c = stencil[cell_of[i], s]
-            if c < 0:
-                continue
-            for m in range(cell_start[c], cell_start[c + 1]):
-                dx = xi - spos[m, 0]
-                dy = yi - spos[m, 1]
-                dz = zi - spos[m, 2]
-                if dx > half[0]:
-                    dx -= box[0]
-                elif dx < -half[0]:
-                    dx += box[0]
-                if dy > half[1]:
-                    dy -= box[1]
-                elif dy < -half[1]:
-                    dy += box[1]
-                if dz > half[2]:
-                    dz -= box[2]
-                elif dz < -half[2]:
-                    dz += box[2]
-                # branch-free append: the slot is written whatever the test says
-                # and kept only if the pair is in range
-                j = members[m]
-                if k < cap:
-                    index[i, k] = j
-                keep = (dx * dx + dy * dy + dz * dz < rlist2) & (j != i)
-                if solid_from is not None:
-                    keep &= (i < solid_from) | (j < solid_from)
-                k += keep
-        count[i] = k
+    for q in prange(n):
+        j = cell_members[q]
+        spos[q, 0] = pos[j, 0]
+        spos[q, 1] = pos[j, 1]
+        spos[q, 2] = pos[j, 2]
+    need = np.empty(nslab, dtype=np.int64)
+    for s in prange(nslab):
+        k = segment[s]
+        end = segment[s + 1]
+        for m in range(slab_start[s], slab_start[s + 1]):
+            i = members[m]
+            xi = pos[i, 0]
+            yi = pos[i, 1]
+            zi = pos[i, 2]
+            ci = cell_of[i]
+            row_start[m] = k
+            for t in range(stencil.shape[1]):
+                c = stencil[ci, t]
+                if c < 0:
+                    continue
+                # within its own slab a pair belongs to the row of its lower index
+                low = i if c // column_cells == ci // column_cells else -1
+                for q in range(cell_start[c], cell_start[c + 1]):
+                    dx = xi - spos[q, 0]
+                    dy = yi - spos[q, 1]
+                    dz = zi - spos[q, 2]
+                    if dx > half[0]:
+                        dx -= box[0]
+                    elif dx < -half[0]:
+                        dx += box[0]
+                    if dy > half[1]:
+                        dy -= box[1]
+                    elif dy < -half[1]:
+                        dy += box[1]
+                    if dz > half[2]:
+                        dz -= box[2]
+                    elif dz < -half[2]:
+                        dz += box[2]
+                    # branch-free append: the slot is written whatever the test says
+                    # and kept only if the pair is in range
+                    j = cell_members[q]
+                    if k < end:
+                        index[k] = j
+                    keep = (dx * dx + dy * dy + dz * dz < rlist2) & (j > low)
+                    if solid_from is not None:
+                        keep &= (i < solid_from) | (j < solid_from)
+                    k += keep
+            row_end[m] = k
+        need[s] = k - segment[s]
+    return need
 
 
 @njit(cache=True)
@@ -172,11 +206,24 @@ def cell_grid(box, rlist, periodic):
     return ncell
 
 
-class NeighbourList:
-    """Full Verlet list of the pairs closer than r_c + skin.
+def slab_colours(nslab, periodic_x):
+    """The slabs of each colour: slabs of one colour touch disjoint particles.
 
-    Row i holds the neighbours of particle i: ``index[i, :count[i]]``, in the order of
-    the cells of its stencil.  Rows have a fixed capacity, grown when a build overflows it.
+    The rows of slab s hold pairs inside s and between s and s + 1, so two slabs two apart
+    are independent.  With periodic x and an odd count, the last slab gets a colour of its own.
+    """
+    s = np.arange(nslab, dtype=np.int64)
+    if periodic_x and nslab % 2 == 1:
+        return [s[:-1][0::2], s[1::2], s[-1:]]
+    return [s[0::2], s[1::2]]
+
+
+class NeighbourList:
+    """Half Verlet list of the pairs closer than r_c + skin, by slab (module docstring).
+
+    ``rows`` (a Rows) holds the list, ``colours`` the slabs of each colour (slab_colours).
+    The rows of each slab fill a segment of one flat array, of a fixed capacity per
+    particle of the slab, grown when a build overflows it.
 
     Parameters
     ----------
@@ -184,12 +231,11 @@ class NeighbourList:
     periodic : (3,) bool
     r_cut : float, interaction cutoff (r_c)
     skin : float, extra range; the list stays valid until a particle moves skin/2
-    sweep : also keep the half rows of the Shardlow sweep (kernels.sweep_rows), by x-slab
     solid_from : index of the first wall particle (walls stored after the fluid), or None:
         pairs of two wall particles are left out
     """
 
-    def __init__(self, box, periodic, r_cut, skin, sweep=False, solid_from=None):
+    def __init__(self, box, periodic, r_cut, skin, solid_from=None):
         self.solid_from = solid_from
         self.box = np.asarray(box, dtype=np.float64)
         self.periodic = np.asarray(periodic, dtype=np.bool_)
@@ -198,63 +244,60 @@ class NeighbourList:
         self.r_list = float(r_cut + skin)
         self.half_skin2 = (0.5 * skin) ** 2
         self.ncell = cell_grid(self.box, self.r_list, self.periodic)
+        self.column_cells = int(self.ncell[1] * self.ncell[2])
         self.stencil = _stencils(self.ncell, self.periodic)
-        self.count = None
+        self.colours = slab_colours(int(self.ncell[0]), bool(self.periodic[0]))
+        self.rows = None
         self.index = None
+        self.per_particle = None
         self.ref = None
         self.builds = 0
-        self.sweep = sweep
-        if sweep:
-            self.sweep_colours = kernels.slab_colours(int(self.ncell[0]), bool(self.periodic[0]))
 
     def build(self, pos):
         n = pos.shape[0]
-        cc = _cell_coords(pos, self.box, self.ncell)
-        cell_start, members = _bin_cells(cc, self.ncell)
-        cell_of = (cc[:, 0] * self.ncell[1] + cc[:, 1]) * self.ncell[2] + cc[:, 2]
-        if self.index is None or self.index.shape[0] != n:
-            # rows 30 % longer than those of a uniform liquid; grown on overflow
-            self.index = np.empty((n, int(1.3 * self._mean_row(n)) + 8), dtype=np.int32)
-            self.count = np.empty(n, dtype=np.int64)
+        cell_of = _cell_of(pos, self.box, self.ncell)
+        cell_start, cell_members = _counting_sort(cell_of, int(np.prod(self.ncell)))
+        slab_start, members = _counting_sort(cell_of // self.column_cells, int(self.ncell[0]))
+        if self.rows is None or self.rows.row_start.shape[0] != n:
+            # 30 % more entries than the pairs of a uniform liquid; grown on overflow
+            self.per_particle = 1.3 * self._mean_row(n) / 2
+            row_start, row_end = np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int64)
+        else:
+            row_start, row_end = self.rows.row_start, self.rows.row_end
+        per_slab = np.diff(slab_start)
         while True:
-            _scan(pos, self.box, self.half, cell_of, self.stencil, cell_start, members, self.r_list ** 2,
-                  self.solid_from, self.count, self.index)
-            worst = int(self.count.max()) if n else 0
-            if worst <= self.index.shape[1]:
+            capacity = (self.per_particle * per_slab).astype(np.int64) + 8
+            segment = np.concatenate([[0], np.cumsum(capacity)])
+            if self.index is None or self.index.shape[0] < segment[-1]:
+                self.index = np.empty(segment[-1], dtype=np.int32)
+            need = _scan(pos, self.box, self.half, cell_of, self.column_cells, self.stencil, cell_start, cell_members,
+                         slab_start, members, segment, self.r_list ** 2, self.solid_from, row_start, row_end,
+                         self.index)
+            if np.all(need <= capacity):
                 break
-            self.index = np.empty((n, worst + worst // 8 + 4), dtype=np.int32)
-        if self.sweep:
-            self._build_sweep(cc, n)
+            self.per_particle = 1.125 * float(np.max(need / np.maximum(per_slab, 1)))
+        self.rows = Rows(slab_start, members, row_start, row_end, self.index)
         self.ref = np.array(pos, copy=True)
         self.builds += 1
 
     def cell_order(self, pos):
         """Permutation that stores particles cell by cell."""
-        return _bin_cells(_cell_coords(pos, self.box, self.ncell), self.ncell)[1]
+        return _counting_sort(_cell_of(pos, self.box, self.ncell), int(np.prod(self.ncell)))[1]
 
     def _mean_row(self, n):
         return n / np.prod(self.box) * 4.0 / 3.0 * np.pi * self.r_list ** 3
 
-    def _build_sweep(self, cc, n):
-        xslab = np.ascontiguousarray(cc[:, 0])
-        nslab = int(self.ncell[0])
-        zero = np.zeros_like(xslab)
-        self.slab_start, self.slab_members = _bin_cells(np.stack([xslab, zero, zero], axis=1),
-                                                        np.array([nslab, 1, 1]))
-        if getattr(self, "sweep_index", None) is None or self.sweep_index.shape[0] != n:
-            self.sweep_index = np.empty((n, int(0.65 * self._mean_row(n)) + 8), dtype=np.int32)
-            self.sweep_count = np.empty(n, dtype=np.int64)
-        while True:
-            kernels.sweep_rows(xslab, self.count, self.index, nslab, bool(self.periodic[0]), self.sweep_count,
-                               self.sweep_index)
-            worst = int(self.sweep_count.max()) if n else 0
-            if worst <= self.sweep_index.shape[1]:
-                break
-            self.sweep_index = np.empty((n, worst + worst // 8 + 4), dtype=np.int32)
-
     def pairs(self):
-        """Number of stored (directed) neighbour entries."""
-        return int(self.count.sum())
+        """Number of stored pairs, each once (those within r_c + skin at the last build)."""
+        return int((self.rows.row_end - self.rows.row_start).sum())
+
+    def pair_indices(self):
+        """(i, j) [pairs]: every stored pair in list order, i the particle whose row holds it."""
+        r = self.rows
+        length = r.row_end - r.row_start
+        before = np.cumsum(length) - length
+        k = np.repeat(r.row_start - before, length) + np.arange(length.sum())
+        return np.repeat(r.members, length), r.index[k].astype(np.int64)
 
     def update(self, pos):
         """Rebuild if any particle has moved more than skin/2 since the last build."""

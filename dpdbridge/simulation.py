@@ -109,7 +109,6 @@ class Simulation:
             self.walls = self._make_walls(bodies, state, wall_density)
         self.forcefield = ForceField(self.fluid, self.box, self.periodic, run["seed"], walls=self.walls)
         self.neighbours = NeighbourList(self.box, self.periodic, self.fluid.r_c, run["skin"],
-                                        sweep=run["integrator"] == "shardlow" and self.fluid.thermostat,
                                         solid_from=None if self.walls is None else self.walls.solid_from)
         self.integrator = make_integrator(run["integrator"], self.forcefield, run["dt"], run["lambda"])
         self.observables = make_observables(scene)

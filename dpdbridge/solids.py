@@ -208,7 +208,7 @@ class ParticleWalls(Walls):
         return out
 
     def add_density(self, st, rho):
-        if rho is not None:  # wall rows list only fluid neighbours: add the wall-wall part
+        if rho is not None:  # the list has no wall-wall pairs: add their part
             rho[self.n_fluid:] += self.rho_static
 
     def record_impulses(self, on, st):
@@ -224,19 +224,19 @@ class ParticleWalls(Walls):
     def pad_force(self, st, nl, ff, integrator, s):
         """The pair force of the fluid on solid s now (a released pad's: the conservative
         and, with MVV, the thermostat's pair forces on its wall particles)."""
-        fc, ft = self._row_forces(st, nl, ff, integrator)
+        fc, ft = self._wall_pair_forces(st, nl, ff, integrator)
         sol = self.solids[s]
         a, b = sol.start - self.n_fluid, sol.stop - self.n_fluid
         return fc[a:b].sum(axis=0) + ft[a:b].sum(axis=0)
 
-    def _row_forces(self, st, nl, ff, integrator):
+    def _wall_pair_forces(self, st, nl, ff, integrator):
         f = ff.fluid
         nw = st.n - self.n_fluid
         fc = np.empty((nw, 3))
         ft = np.empty((nw, 3))
         thermo, vel = integrator.pair_thermostat(st)
-        kernels.rows_force_split(self.n_fluid, st.pos, vel, st.species, st.tag, nl.count, nl.index, ff.box,
-                                 ff.half, ff.A, f.r_c, st.rho, f.B, f.r_d, thermo, ff.key, st.step, fc, ft)
+        kernels.pair_pass(st.pos, vel, st.species, st.tag, nl, ff.box, ff.half, ff.A, f.r_c, st.rho, f.B, f.r_d,
+                          thermo, ff.key, st.step, None, None, self.n_fluid, fc, ft)
         return fc, ft
 
     def forces(self, st, nl, ff, integrator):
@@ -244,7 +244,7 @@ class ParticleWalls(Walls):
         this (sampling) step: pair forces (with the thermostat's pair forces as the
         integrator evaluates them), the thermostat's impulses over dt, and the mean
         reflection momentum per unit time since the last sample."""
-        fc, ft = self._row_forces(st, nl, ff, integrator)
+        fc, ft = self._wall_pair_forces(st, nl, ff, integrator)
         dt = integrator.dt
         refl = self.momentum / max(self.momentum_steps, 1) / dt
         out = {}

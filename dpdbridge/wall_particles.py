@@ -59,7 +59,7 @@ def liquid_sample(fluid, density, period, seed, dt, skin, steps=SAMPLE_STEPS):
     st = State(pos=np.ascontiguousarray(pos), vel=np.ascontiguousarray(vel), species=np.zeros(n, dtype=np.int64),
                tag=np.arange(n, dtype=np.int64))
     ff = ForceField(fluid, box, periodic, seed)
-    nl = NeighbourList(box, periodic, fluid.r_c, skin, sweep=fluid.thermostat)
+    nl = NeighbourList(box, periodic, fluid.r_c, skin)
     integrator = Shardlow(ff, min(dt, 0.01))
     nl.update(st.pos)
     integrator.initial_forces(st, nl)
@@ -76,6 +76,6 @@ def static_density(walls, fluid, box, periodic, skin):
     nl.build(walls)
     half = np.where(periodic, 0.5 * np.asarray(box), np.inf)
     rho = np.empty(walls.shape[0])
-    kernels.local_density(walls, nl.count, nl.index, np.asarray(box, dtype=np.float64), half, fluid.r_d,
+    kernels.local_density(walls, nl, np.asarray(box, dtype=np.float64), half, fluid.r_d,
                           kernels.KERNELS[fluid.kernel], rho)
     return rho

@@ -34,13 +34,13 @@ def test_the_spy_sees_the_density_pass(monkeypatch):
 def test_nve_scene_never_calls_the_thermostat(monkeypatch, integrator):
     monkeypatch.setattr(kernels, "ou_sweep", _boom)
     calls = []
-    real = kernels.pair_forces
+    real = kernels.pair_pass
 
     def spy(*args):
-        calls.append(args[13])  # thermo
+        calls.append(args[12])  # thermo
         return real(*args)
 
-    monkeypatch.setattr(kernels, "pair_forces", spy)
+    monkeypatch.setattr(kernels, "pair_pass", spy)
     sim = Simulation(make_scene(["fluid.gamma=0", f"run.integrator='{integrator}'"]))
     sim.advance(5)
     assert calls and all(t is None for t in calls)
@@ -59,12 +59,13 @@ def test_kernel_without_thermostat_contains_no_random_number_generator():
     st, nl, ff = sim.state, sim.neighbours, sim.forcefield
     rho = np.ones(st.n)
     out = np.empty_like(st.pos)
-    common = (st.pos, st.vel, st.species, st.tag, nl.count, nl.index, ff.box, ff.half, ff.A, 1.0, rho, 25.0,
+    common = (nl.colours[0], nl.rows, st.pos, st.vel, st.species, st.tag, ff.box, ff.half, ff.A, 1.0, rho, 25.0,
               0.75)
     mixer = str(int(_M1) - 2 ** 64)  # the SplitMix64 multiplier as LLVM prints it (signed)
-    without = _llvm_of_fresh_compile(kernels.pair_forces.py_func, *common, None, ff.key, 0, out)
-    with_thermo = _llvm_of_fresh_compile(kernels.pair_forces.py_func, *common, np.array([4.5, 3.0, 10.0]), ff.key,
-                                         0, out)
+    outputs = (out, None, None, None, None)
+    without = _llvm_of_fresh_compile(kernels._pair_colour.py_func, *common, None, ff.key, 0, *outputs)
+    with_thermo = _llvm_of_fresh_compile(kernels._pair_colour.py_func, *common, np.array([4.5, 3.0, 10.0]), ff.key,
+                                         0, *outputs)
     assert mixer in with_thermo
     assert mixer not in without
 

@@ -69,7 +69,7 @@ def test_density_kernels_are_normalised(kernel):
     nl = NeighbourList(BOX, [True] * 3, 1.0, 0.1)
     nl.build(pos)
     rho = np.empty(pos.shape[0])
-    kernels.local_density(pos, nl.count, nl.index, BOX, BOX / 2, 0.75, kernels.KERNELS[kernel], rho)
+    kernels.local_density(pos, nl, BOX, BOX / 2, 0.75, kernels.KERNELS[kernel], rho)
     # the lattice has no self term: add W(0) to compare with the continuum integral
     w0 = warren(0, 0.75) if kernel == "warren" else lucy(0, 0.75)
     np.testing.assert_allclose(rho + w0, 1 / a ** 3, rtol=0.02)
@@ -126,7 +126,7 @@ def test_shardlow_sweep_conserves_momentum_and_is_order_fixed():
     n = 1300
     pos = rng.random((n, 3)) * BOX
     vel = rng.normal(size=(n, 3))
-    nl = NeighbourList(BOX, [True] * 3, 1.0, 0.3, sweep=True)
+    nl = NeighbourList(BOX, [True] * 3, 1.0, 0.3)
     nl.build(pos)
     tag = np.arange(n)
     v1 = vel.copy()
@@ -172,7 +172,7 @@ def test_shardlow_pair_update_is_the_exact_ornstein_uhlenbeck_step(kT):
     r, gamma, dt, step = 0.4, 4.5, 0.01, 7
     pos, e = _two_in_one_slab(r)
     vel = np.array([[0.4, -0.2, 0.1], [-0.3, 0.5, 0.2]])
-    nl = NeighbourList(BOX, [True] * 3, 1.0, 0.3, sweep=True)
+    nl = NeighbourList(BOX, [True] * 3, 1.0, 0.3)
     nl.build(pos)
     key = seed_key(2)
     v = vel.copy()
@@ -190,14 +190,15 @@ def test_shardlow_pair_update_is_the_exact_ornstein_uhlenbeck_step(kT):
 
 
 @pytest.mark.parametrize("box_x", [4.0, 5.3, 6.0, 9.2])
-def test_shardlow_sweep_visits_every_pair_once_and_colours_are_disjoint(box_x):
+def test_the_list_holds_every_pair_once_and_colours_are_disjoint(box_x):
     """Even, odd and 3-slab boxes; particles moved by up to skin/2 after the build (many
-    across the periodic x boundary), as between two rebuilds."""
+    across the periodic x boundary), as between two rebuilds: every pair within r_c is in
+    one row, once, and the rows of two slabs of one colour touch disjoint particles."""
     box = np.array([box_x, 4.5, 4.5])
     rng = np.random.default_rng(8)
     n = int(6 * box.prod())
     pos0 = rng.random((n, 3)) * box
-    nl = NeighbourList(box, [True] * 3, 1.0, 0.3, sweep=True)
+    nl = NeighbourList(box, [True] * 3, 1.0, 0.3)
     nl.build(pos0)
     step = rng.normal(size=(n, 3))
     step *= 0.15 * rng.random((n, 1)) / np.linalg.norm(step, axis=1, keepdims=True)
@@ -207,15 +208,16 @@ def test_shardlow_sweep_visits_every_pair_once_and_colours_are_disjoint(box_x):
         d = pos[i] - pos[j]
         return np.linalg.norm(d - box * np.rint(d / box))
 
+    r = nl.rows
     visited = []
-    for tasks in nl.sweep_colours:
+    for slabs in nl.colours:
         touched = []
-        for s in tasks:
+        for s in slabs:
             mine = set()
-            for m in range(nl.slab_start[s], nl.slab_start[s + 1]):
-                i = nl.slab_members[m]
+            for m in range(r.slab_start[s], r.slab_start[s + 1]):
+                i = r.members[m]
                 mine.add(i)
-                for j in nl.sweep_index[i, :nl.sweep_count[i]]:
+                for j in r.index[r.row_start[m]:r.row_end[m]]:
                     if sep(i, j) < 1.0:
                         visited.append((min(i, j), max(i, j)))
                         mine.add(int(j))
@@ -226,5 +228,5 @@ def test_shardlow_sweep_visits_every_pair_once_and_colours_are_disjoint(box_x):
     d = pos[:, None, :] - pos[None, :, :]
     d -= box * np.rint(d / box)
     close = np.argwhere(np.triu((d ** 2).sum(-1) < 1.0, k=1))
-    assert len(visited) == len(set(visited)), "a pair was updated twice"
+    assert len(visited) == len(set(visited)), "a pair is listed twice"
     assert set(visited) == {(int(i), int(j)) for i, j in close}

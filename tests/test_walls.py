@@ -68,9 +68,9 @@ def test_wall_pairs_are_never_listed_and_walls_never_move():
     sim = sim_of(DROPLET, *PARTICLES)
     nf, nl = sim.n_fluid, sim.neighbours
     walls0 = sim.state.pos[nf:].copy()
-    rows = [nl.index[i, :nl.count[i]] for i in range(nf, sim.state.n)]
-    assert all((r < nf).all() for r in rows)          # a wall row lists fluid particles only
-    assert any(r.size for r in rows)                 # ... and the surface layer does see the fluid
+    i, j = nl.pair_indices()
+    assert np.all((i < nf) | (j < nf))               # every listed pair has a fluid particle
+    assert np.any((i >= nf) | (j >= nf))             # ... and the surface layer does see the fluid
     sim.advance(50)
     assert np.array_equal(sim.state.pos[nf:], walls0)
     assert np.all(sim.state.vel[nf:] == 0.0)

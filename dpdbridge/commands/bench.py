@@ -75,16 +75,16 @@ def kernel_profile(sim, repeats=10):
     force = np.empty_like(st.pos)
     vel = st.vel.copy()
     thermo = np.array([f.gamma, f.sigma, 10.0])
-    common = (st.pos, st.vel, st.species, st.tag, nl.count, nl.index, ff.box, ff.half, ff.A, f.r_c)
+    common = (st.pos, st.vel, st.species, st.tag, nl, ff.box, ff.half, ff.A, f.r_c)
     calls = {
         "neighbour_list_build": lambda: nl.build(st.pos),
-        "density_pass": lambda: kernels.local_density(st.pos, nl.count, nl.index, ff.box, ff.half, f.r_d,
-                                                      ff.kernel_id, rho),
-        "pair_forces": lambda: kernels.pair_forces(*common, rho, f.B, f.r_d, None, ff.key, 1, force),
-        "pair_forces_with_thermostat": lambda: kernels.pair_forces(*common, rho, f.B, f.r_d, thermo, ff.key, 1,
-                                                                   force),
+        "density_pass": lambda: kernels.local_density(st.pos, nl, ff.box, ff.half, f.r_d, ff.kernel_id, rho),
+        "pair_forces": lambda: kernels.pair_pass(*common, rho, f.B, f.r_d, None, ff.key, 1, force, None, None, None,
+                                                 None),
+        "pair_forces_with_thermostat": lambda: kernels.pair_pass(*common, rho, f.B, f.r_d, thermo, ff.key, 1, force,
+                                                                 None, None, None, None),
     }
-    if nl.sweep:
+    if sim.integrator.name == "shardlow" and f.thermostat:
         calls["shardlow_sweep"] = lambda: kernels.ou_sweep(nl, st.pos, vel, st.tag, f.r_c, f.gamma, f.kT, 0.01,
                                                            ff.key, 1)
     out = {}
