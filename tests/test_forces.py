@@ -1,4 +1,5 @@
-"""Analytic two-particle forces for each term and both density kernels; Newton's third law."""
+"""Analytic two-particle forces for each term and both density kernels; Newton's third law;
+the half list and its kernels against a brute-force sum over all pairs."""
 
 import math
 
@@ -230,3 +231,92 @@ def test_the_list_holds_every_pair_once_and_colours_are_disjoint(box_x):
     close = np.argwhere(np.triu((d ** 2).sum(-1) < 1.0, k=1))
     assert len(visited) == len(set(visited)), "a pair is listed twice"
     assert set(visited) == {(int(i), int(j)) for i, j in close}
+
+
+def reference_pairs(pos, box, r_c, solid_from):
+    """(i, j, r_ij [p, 3], r [p]) of every pair i < j closer than r_c, by brute force (no
+    two particles from solid_from on)."""
+    n = pos.shape[0]
+    out = []
+    for a in range(0, n, 500):
+        d = pos[a:a + 500, None, :] - pos[None, :, :]
+        d -= box * np.rint(d / box)
+        i, j = np.nonzero(((d ** 2).sum(-1) < r_c ** 2)
+                          & (np.arange(n)[None, :] > np.arange(a, min(a + 500, n))[:, None]))
+        out.append((i + a, j, d[i, j]))
+    i, j, d = (np.concatenate(x) for x in zip(*out))
+    keep = (i < solid_from) | (j < solid_from)
+    return i[keep], j[keep], d[keep], np.linalg.norm(d[keep], axis=1)
+
+
+def reference_model(st, box, fluid, thermo, key, solid_from):
+    """rho (the fluid's kernel), forces, per-particle virial [n, 12] and potential energy of
+    the MDPD model, and the conservative and thermostat forces on particles solid_from..,
+    summed pair by pair over the brute-force pairs."""
+    n = st.n
+    i, j, d, r = reference_pairs(st.pos, box, fluid.r_c, solid_from)
+    e = d / r[:, None]
+    q = np.maximum(1 - r / fluid.r_d, 0.0)
+    w = (15 / (2 * math.pi * fluid.r_d ** 3) * q ** 2 if fluid.kernel == "warren" else
+         105 / (16 * math.pi * fluid.r_d ** 3) * (4 - 3 * q) * q ** 3)
+    rho = np.bincount(i, w, n) + np.bincount(j, w, n)
+    wc = 1 - r / fluid.r_c
+    fc = fluid.A[st.species[i], st.species[j]] * wc + fluid.B * (rho[i] + rho[j]) * q
+    xi = np.array([pair_xi(key, st.step, st.tag[a], st.tag[b]) for a, b in zip(i, j)])
+    ev = ((st.vel[i] - st.vel[j]) * e).sum(axis=1)
+    ft = wc * (thermo[1] * thermo[2] * xi - thermo[0] * wc * ev)
+
+    def summed(on_i, on_j):
+        out = np.zeros((n, on_i.shape[1]))
+        np.add.at(out, i, on_i)
+        np.add.at(out, j, on_j)
+        return out
+
+    def force(f):
+        return summed(f[:, None] * e, -f[:, None] * e)
+
+    outer = np.stack([e[:, 0] * e[:, 0], e[:, 1] * e[:, 1], e[:, 2] * e[:, 2], e[:, 0] * e[:, 1],
+                      e[:, 0] * e[:, 2], e[:, 1] * e[:, 2]], axis=1)
+    g = np.hstack([0.5 * (fc * r)[:, None] * outer, 0.5 * (ft * r)[:, None] * outer])
+    energy = (0.5 * fluid.r_c * fluid.A[st.species[i], st.species[j]] * wc ** 2).sum() \
+        + (math.pi * fluid.B * fluid.r_d ** 4 / 30 * rho ** 2).sum()
+    return rho, force(fc), force(fc + ft), summed(g, g), energy, force(fc)[solid_from:], force(ft)[solid_from:]
+
+
+@pytest.mark.parametrize("kernel", ["warren", "lucy"])
+@pytest.mark.parametrize("box_x,walls", [(8.0, False), (9.2, False), (9.2, True)])
+def test_half_list_kernels_agree_with_a_brute_force_sum(box_x, walls, kernel):
+    """A random liquid of two species (2,000-2,700 particles, 6 or 7 slabs: two or three
+    colours; with walls, the last 400 particles never paired with each other): the density,
+    the forces with and without the thermostat, the virial, the potential energy and the
+    forces on the walls agree with an O(N^2) sum to round-off (the sums run in other orders)."""
+    box = np.array([box_x, 6.5, 6.5])
+    rng = np.random.default_rng(11)
+    n = int(6.05 * box.prod())
+    st = State(pos=rng.random((n, 3)) * box, vel=rng.normal(size=(n, 3)), species=rng.integers(0, 2, n),
+               tag=rng.permutation(n).astype(np.int64), step=23)
+    fluid = Fluid(A=np.array([[-40.0, -30.0], [-30.0, -20.0]]), kernel=kernel)
+    solid_from = n - 400 if walls else n
+    ff = ForceField(fluid, box, [True] * 3, 3)
+    nl = NeighbourList(box, [True] * 3, fluid.r_c, 0.3, solid_from=solid_from if walls else None)
+    nl.build(st.pos)
+    thermo = np.array([4.5, 3.0, 10.0])
+    rho, f_cons, f_all, virial, energy, w_cons, w_therm = reference_model(st, box, fluid, thermo, ff.key, solid_from)
+
+    def close(a, b):
+        np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-12 * np.abs(b).max())
+
+    v = np.zeros((n, 12))
+    ff.compute(st, nl, thermo=thermo, virial=v)
+    close(st.rho, rho)
+    close(st.force, f_all)
+    close(v, virial)
+    ff.compute(st, nl)
+    close(st.force, f_cons)
+    close(ff.potential_energy(st, nl), energy)
+    if walls:
+        fc, ft = np.empty((400, 3)), np.empty((400, 3))
+        kernels.pair_pass(st.pos, st.vel, st.species, st.tag, nl, box, ff.half, ff.A, fluid.r_c, rho, fluid.B,
+                          fluid.r_d, thermo, ff.key, st.step, None, None, solid_from, fc, ft)
+        close(fc, w_cons)
+        close(ft, w_therm)
