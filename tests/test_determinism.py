@@ -4,11 +4,13 @@ import numba
 import numpy as np
 import pytest
 
-from dpdbridge import output, simulation
+from dpdbridge import output, scene as scenes, simulation
 from dpdbridge.commands import cli
 from dpdbridge.simulation import Simulation
 
 from conftest import make_scene
+from test_alignment import RELEASED
+from test_walls import MODELS
 
 
 def final_state(path):
@@ -29,6 +31,26 @@ def test_one_and_two_threads_give_the_same_trajectory(integrator, monkeypatch):
     numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
     assert np.array_equal(states[0][0], states[1][0])
     assert np.array_equal(states[0][1], states[1][1])
+
+
+@pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="needs 2 threads")
+@pytest.mark.parametrize("integrator", ["shardlow", "mvv"])
+def test_particle_walls_and_a_released_pad_run_the_same_on_one_and_two_threads(integrator, monkeypatch):
+    """The walls' share of the pair kernels (the pair forces on a released pad, taken every
+    step, and the sweep's impulses on the walls) is as independent of the threads as the
+    fluid's."""
+    monkeypatch.setattr(simulation, "REORDER_EVERY", 25)
+    runs = []
+    for t in (1, 2):
+        numba.set_num_threads(t)
+        sim = Simulation(scenes.parse(RELEASED, overrides=MODELS["particles"] + [
+            f"run.integrator='{integrator}'", "run.steps=60", "run.equilibration=20", "output.every=5"]))
+        sim.advance(60)
+        runs.append((sim.state.pos.copy(), sim.state.vel.copy(), sim.walls.drive.x.copy()))
+    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    assert runs[0][2][0] != 1.5, "the pad was not released: the test would miss its bugs"
+    for a, b in zip(*runs):
+        assert np.array_equal(a, b)
 
 
 def _write_scene(tmp_path, integrator):
