@@ -129,7 +129,7 @@ def run(n, threads, kernel="warren", steps=0, integrator="shardlow", chunks=5, r
         "particle_steps_per_s": float(np.median(rates)),
         "particle_steps_per_s_chunks": [float(r) for r in rates],
         "neighbour_builds_per_step": (sim.neighbours.builds - builds0) / (per_chunk * chunks),
-        "neighbours_per_particle": sim.neighbours.pairs() / n,
+        "pairs_per_particle": sim.neighbours.pairs() / n,
         "peak_rss_bytes": peak,
         "bytes_per_particle": (peak - rss0) / n,
         "numba": numba.__version__,
