@@ -9,8 +9,12 @@ For planar interfaces normal to z the sum of their tensions is
 P_T = (P_xx + P_yy)/2 from `pressure_tensor_conservative` (the fluid's kinetic and pair
 virial over the box: the walls' fields have no tangential force, so the tangential
 pressure has no wall part), integrated over the box, and P_N the normal pressure, uniform
-in mechanical equilibrium: the mean normal force of the fluid on the top wall over its
-area (zero against a dry wall but for the vapour).  A film on the bottom wall (geometry.film
+in mechanical equilibrium.  Where the liquid meets its vapour (both film cases) P_N is the
+vapour's pressure, about rho_v kT = 2e-5 for the default liquid (docs/liquid.md), so
+`surface_excess` takes P_N = 0: S = -L_z P_T.  The normal force on the top wall measures
+P_N too (`P_N`, and `surface_excess_measured_P_N` with it), but with a film on the top
+wall its noise dominates S (at A_sw = -60, 40,000 steps: S_both = 2.11 +- 0.68 with it,
+against an error of about 0.2 without); it is kept as a check that P_N is about 0.  A film on the bottom wall (geometry.film
 = 'bottom', the top wall dry) holds gamma_sl + gamma_lv (+ a dry wall's 0); films on both
 walls ('both') 2 (gamma_sl + gamma_lv).  With Young's equation
 cos theta = (gamma_sv - gamma_sl) / gamma_lv, the dry wall against the vapour giving
@@ -69,12 +73,14 @@ def analyze(path, discard=0):
         raise ValueError(f"{path}: the pressure tensor and the wall force are not sampled on the same steps")
     p_t = 0.5 * (p[keep, 0] + p[keep, 1])
     p_n = f[keep, 2] / (Lx * Ly)
-    s = geo["h"] * p_n - Lz * p_t
-    b = block_average(s)
+    b = block_average(geo["h"] * p_n - Lz * p_t)
+    bv = block_average(-Lz * p_t)
+    bn = block_average(p_n)
     res = {"kind": "slit", "film": geo["film"], "samples": int(keep.sum()), "h": geo["h"],
            "thickness": geo["thickness"], "A_sw": scene["wetting"]["A_sw"],
-           "surface_excess": b.mean, "surface_excess_err": b.err, "surface_excess_converged": b.converged,
-           "P_N": float(p_n.mean()), "P_T": float(p_t.mean())}
+           "surface_excess": bv.mean, "surface_excess_err": bv.err, "surface_excess_converged": bv.converged,
+           "surface_excess_measured_P_N": b.mean, "surface_excess_measured_P_N_err": b.err,
+           "P_N": bn.mean, "P_N_err": bn.err, "P_T": float(p_t.mean())}
     if series["flow_profile_z"] is not None:
         sf, prof = series["flow_profile_z"]
         prof = prof[sf > discard]
@@ -129,7 +135,7 @@ def format_summary(r):
     lines = [f"slit run: film '{r['film']}' (thickness {r['thickness']}), gap h = {r['h']:g}, A_sw = {r['A_sw']}, "
              f"{r['samples']} samples",
              f"  surface excess S = int (P_N - P_T) dz = {r['surface_excess']:.4f} +- {r['surface_excess_err']:.4f} "
-             f"(P_N = {r['P_N']:.3g}, P_T = {r['P_T']:.4g})"]
+             f"(taking P_N = 0, the vapour's; P_T = {r['P_T']:.4g}; measured P_N = {r['P_N']:.3g} +- {r['P_N_err']:.2g})"]
     if not r["surface_excess_converged"]:
         lines.append("  note: the block error of S had not levelled off: run longer")
     if "slip_length" in r:
