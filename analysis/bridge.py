@@ -327,6 +327,27 @@ class Setup:
                    "conservative" if bridge.get("walls_model") == "smooth" else "full")
 
 
+# at u = 0 a bridge whose lines sit further than this fraction of L inside its pads does
+# not fill them (the model has its lines at the edges)
+FILLED_FRACTION = 0.98
+
+
+def _note_unfilled_pads(rows, L, notes):
+    """A note when, at u = 0, the liquid does not reach the pads' edges: it then slides on
+    ideal pads until a line meets an edge, and R1 (lines pinned at the edges) is not the
+    model's."""
+    if not rows or abs(rows[0]["u"]) > 1e-9:
+        return
+    wet = {p: rows[0].get(f"wet_{p}") for p in PADS}
+    if any(w is None or not np.isfinite(w) for w in wet.values()):
+        return
+    least = min(wet.values()) / L
+    if least < FILLED_FRACTION:
+        notes.append(f"at u = 0 the liquid wets {wet['bottom'] / L:.3f} of the bottom pad and {wet['top'] / L:.3f} "
+                     f"of the top one: it does not reach the pads' edges, where the model puts its lines; "
+                     f"geometry.fill about {1 / least:.3f} times this run's fills them")
+
+
 def _pad_lines(setup, bottom, top, u):
     """The four contact lines [4] and two wet lengths [2] of the mean of the profiles
     bottom, top [n, bins] (dpdbridge.contact.pad_lines)."""
@@ -552,6 +573,7 @@ class BridgeAnalysis:
         # after it (shear.sweep = 'return') form the return branch, reported on its own
         k_out = int(np.argmax([r["u"] for r in rows])) + 1
         self.stages, back = rows[:k_out], rows[k_out:]
+        _note_unfilled_pads(self.stages, self.setup.L, self.notes)
         self.model = ModelComparison(self.setup, self.stages, self.notes)
         self.hysteresis = Hysteresis(back, self.model) if back else None
         return self

@@ -23,7 +23,7 @@ def _liquid_positions(scene, rng):
         g = bridge_geometry(scene)
         lo = np.array([g["x_centre"] - 0.5 * g["L"], g["y_extent"][0], g["z_bottom"] + 0.05])
         hi = np.array([g["x_centre"] + 0.5 * g["L"], g["y_extent"][1], g["z_top"] - 0.05])
-        n = int(round(geo["density"] * g["L"] * g["h"] * (g["y_extent"][1] - g["y_extent"][0])))
+        n = int(round(geo["fill"] * geo["density"] * g["L"] * g["h"] * (g["y_extent"][1] - g["y_extent"][0])))
         pos = lattice_fill(lo, hi, n, rng)
         return pos[spatial_order(pos, scene["fluid"]["r_c"] + scene["run"]["skin"])]
     elif geo["kind"] == "slit":

@@ -75,6 +75,11 @@ SCHEMA = {
         "wall_thickness": Key("float", 1.0, "thickness of the solids' frozen wall particles; at least fluid.r_c",
                               positive=True),
         "L": Key("float", None, "bridge: pad length along x (the shear direction)", optional=True, positive=True),
+        "fill": Key("float", 1.0, "bridge: particles of the initial liquid block L x h x W, as a multiple of "
+                    "geometry.density x L h W.  The liquid next to an attracting wall is denser than the bulk, so "
+                    "at 1.0 it does not reach the pads' edges (at 65-50 degrees, h = 4 on smooth walls it wets "
+                    "0.94 of each pad: set 1.065); `dpdbridge analyze` reports the wet fractions at u = 0 and the "
+                    "fill that would make them 1", low=0.5, high=2.0),
         "h": Key("float", None, "bridge: gap between the pads at u = 0; slit: gap between the walls", optional=True,
                  positive=True),
         "width": Key("float", None, "bridge, strip pads: width W along y, which must equal Ly (the strip is periodic "

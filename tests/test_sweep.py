@@ -170,8 +170,9 @@ def test_runs_are_the_runs_tables_times_the_product_of_vary(tmp_path):
 
 
 def test_the_table_i_sweep_is_the_shipped_scenes():
-    """table1.toml gives the 18 strip scenes of inputs/paper exactly; those whose angles the
-    shipped calibration covers pass `dpdbridge check`, the others name its range."""
+    """table1.toml gives the 18 strip scenes of inputs/paper exactly; on the default smooth
+    walls every one resolves its angles; on particle walls those outside that table's
+    calibrated range (0, 10 and 35 degrees) name its range."""
     sw = sweepfile.load(INPUTS / "paper" / "table1.toml")
     assert len(sw.runs) == 18
     base = scenes.load_text(sw.base)
@@ -179,8 +180,9 @@ def test_the_table_i_sweep_is_the_shipped_scenes():
     for name, values in sw.runs.items():
         sc = scenes.parse(base, overrides=sweepfile.overrides(values))
         assert sc == scenes.parse(scenes.load_text(INPUTS / "paper" / f"{name}.toml")), name
+        derived.resolve(sc)
         try:
-            derived.resolve(sc)
+            derived.resolve(scenes.parse(base, overrides=sweepfile.overrides(values) + ["walls.model='particles'"]))
             checked.append(name.split("_")[1])
         except SceneError as e:
             assert "outside the calibrated range" in str(e)

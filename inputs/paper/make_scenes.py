@@ -1,4 +1,5 @@
-"""Write the scenes of the seed paper's Table I: python inputs/paper/make_scenes.py
+"""Write the scenes of Table I of Mastrangeli et al., "Modeling capillary forces for large
+displacements", Microfluid. Nanofluid. 18, 695–708 (2015): python inputs/paper/make_scenes.py
 
 Pairs theta_b-theta_t of Table I at AR = h/L = 1/40, 1/20, 1/10, strip pads (periodic
 along y, W = 4 r_c), topographic confinement, and one square-pad scene; and table1.toml,
@@ -11,8 +12,12 @@ costs 4x.  Lengths: L = h / AR = 160, 80, 40 r_c.  The shear runs to 1.2 u_max (
 for theta = 0, where eq. 12 diverges, u_max = L/10, the fallback of analysis.model) in
 about 20 steps: du = h/16 at AR 1/10, h/8 at 1/20 and h/4 at 1/40 (a multiple of h/16),
 so that the cost of a row grows with its particles, not also with its number of u-steps;
-u1 and u2 (1.9 and 3.4 r_c for 65-50) are then resolved to du.  Pairs with an angle outside the shipped calibration (45-129 deg) are
-written too: `dpdbridge check` says which range they need.
+u1 and u2 (1.9 and 3.4 r_c for 65-50) are then resolved to du.
+
+Fill: the liquid next to an attracting wall is denser than the bulk, so a block of
+geometry.density x L h W does not reach the pads' edges; geometry.fill scales the
+particles.  FILL holds the values measured (`dpdbridge analyze` prints the fill that would
+wet each pad fully at u = 0); the other pairs keep 1.0 until measured.
 """
 
 import math
@@ -25,8 +30,11 @@ ARS = {"1-40": 1 / 40, "1-20": 1 / 20, "1-10": 1 / 10}
 H = 4.0
 W = 4.0
 RLIST = 1.3
+# geometry.fill per pair, measured: the quickstart (65-50, h = 4, smooth walls) wetted 0.941
+# and 0.955 of its pads at fill 1.0
+FILL = {(65, 50): 1.065}
 
-TEMPLATE = """# Seed paper, Table I row {tb}-{tt}, AR = {ar_name}: {pad} pads L = {L:g}, h = {h:g} r_c
+TEMPLATE = """# Mastrangeli et al. (2015), Table I row {tb}-{tt}, AR = {ar_name}: {pad} pads L = {L:g}, h = {h:g} r_c
 # (written by inputs/paper/make_scenes.py; see its docstring for the resolution).
 # u_max (eq. 12) = {umax:.3g}; the shear goes to 1.2 u_max = {u_end:g}.
 # About {n:,} particles and {steps:,} steps.
@@ -41,6 +49,7 @@ L = {L:g}
 h = {h:g}
 pad = "{pad}"
 confinement = "topographic"
+fill = {fill:g}
 wall_thickness = 1.0
 
 [wetting]
@@ -69,10 +78,10 @@ observables = ["temperature"]
 
 # the sweep of the strip scenes: one of them (inside the calibrated range) as its base,
 # and in each run the keys in which the scenes differ
-SWEEP_HEAD = """# Seed paper, Table I: the six pairs theta_b-theta_t x AR = 1/40, 1/20, 1/10 on strip pads,
-# one run per scene strip_PAIR_ARx-y.toml of this folder, with the same name (written by
-# inputs/paper/make_scenes.py).  The pairs with 0, 10 or 35 degrees are outside the shipped
-# calibration (45-129 deg): their runs fail with its message until a wall model reaches them.
+SWEEP_HEAD = """# Table I of Mastrangeli et al., Microfluid. Nanofluid. 18, 695 (2015): the six pairs
+# theta_b-theta_t x AR = 1/40, 1/20, 1/10 on strip pads, one run per scene
+# strip_PAIR_ARx-y.toml of this folder, with the same name (written by
+# inputs/paper/make_scenes.py).
 #   dpdbridge sweep inputs/paper/table1.toml --out table1
 #   dpdbridge compare --sweep inputs/paper/table1.toml table1 --out table1.md
 
@@ -85,6 +94,7 @@ name = "{name}"
 "wetting.theta_bottom" = {tb:.1f}
 "wetting.theta_top" = {tt:.1f}
 "geometry.L" = {L:.1f}
+"geometry.fill" = {fill!r}
 "box.size" = [{Lx:.1f}, {Ly:.1f}, 12.0]
 "shear.du" = {du!r}
 "shear.u_end" = {u_end!r}
@@ -104,7 +114,8 @@ def values(tb, tt, ar, pad="strip"):
     n = int(6.05 * (L * H * width + 2 * L * width * 1.0))
     stages = math.ceil(u_end / du)
     steps = 2000 + 5000 + stages * (int(math.ceil(du / 0.1 / 0.01 / 10)) * 10 + 5500)
-    return dict(tb=tb, tt=tt, pad=pad, L=L, h=H, umax=umax, u_end=u_end, n=n, steps=steps, Lx=Lx, Ly=Ly, du=du)
+    return dict(tb=tb, tt=tt, pad=pad, L=L, h=H, umax=umax, u_end=u_end, n=n, steps=steps, Lx=Lx, Ly=Ly, du=du,
+                fill=FILL.get((tb, tt), 1.0))
 
 
 def scene(tb, tt, ar_name, ar, pad="strip"):
