@@ -1,4 +1,4 @@
-"""Tests of the seed paper's analytic model (analysis.model) and `dpdbridge model`."""
+"""Tests of the analytic model of Mastrangeli et al. (2015) (analysis.model) and `dpdbridge model`."""
 import json
 import math
 import subprocess
@@ -23,7 +23,7 @@ PAIRS = [(65, 50), (50, 65), (65, 80), (80, 65), (50, 50), (65, 10), (65, 35), (
 
 # ------------------------------------------------------------- paper's numbers
 def test_paper_bounds_fig4_case():
-    # paper Sect. III: "u1 = 11.7 and u2 = 21 um"; DESIGN §6: 11.66, 20.98, 101.6
+    # paper Sect. III: "u1 = 11.7 and u2 = 21 um"; to more digits (docs/model.md): 11.66, 20.98, 101.6
     assert m.u1(H, TB, TT) == pytest.approx(11.66, abs=0.005)
     assert m.u2(H, TB, TT) == pytest.approx(20.98, abs=0.005)
     assert m.u_max(L, H, TB, TT) == pytest.approx(101.6, abs=0.05)
@@ -166,7 +166,7 @@ def test_equal_angles_have_no_R2():
 def test_perfect_wetting_is_purely_elastic():
     c = m.curve(L, H, 0.0, 0.0, u=np.linspace(0, 999, 500))
     assert math.isinf(c.u1) and math.isinf(c.u2)
-    assert c.u_max == pytest.approx(L / 10)          # DESIGN §6 choice, eq. 12 diverges
+    assert c.u_max == pytest.approx(L / 10)          # our choice where eq. 12 diverges (docs/model.md)
     assert set(c.regime) == {"R1"}
     np.testing.assert_allclose(c.F_over_gammaL, m.F1(c.u, H), atol=1e-15)
     np.testing.assert_allclose(c.k_over_gammaL, m.k1(c.u, H), atol=1e-15)

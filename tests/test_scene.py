@@ -114,12 +114,12 @@ def test_check_prints_the_resolved_knobs_and_a_preset_on_the_command_line_change
     quickstart = str(ROOT / "inputs" / "quickstart.toml")
     assert cli.main(["check", quickstart]) == 0
     standard = capsys.readouterr().out
-    assert "run.dt = 0.01, shear.sampling = 5000, shear.equilibration = 500" in standard
-    assert "110,500 steps (the shear protocol's length)" in standard and "CPU-s at 1.3e-06 CPU-s" in standard
+    assert "run.dt = 0.01, shear.sampling = 2500, shear.equilibration = 500" in standard
+    assert "69,500 steps (the shear protocol's length)" in standard and "CPU-s at 1.3e-06 CPU-s" in standard
     assert cli.main(["check", quickstart, "--set", "run.fidelity=draft"]) == 0
     draft = capsys.readouterr().out
     assert "run.dt = 0.02, shear.sampling = 1000, shear.equilibration = 200" in draft
-    assert "110,500 steps" not in draft and "run.fidelity = 'draft'" in draft
+    assert "69,500 steps" not in draft and "run.fidelity = 'draft'" in draft
 
 
 def test_too_short_a_run_says_what_to_set(capsys):
@@ -135,7 +135,7 @@ def test_scenes_lists_and_copies_the_shipped_scenes_without_overwriting(tmp_path
     assert cli.main(["scenes"]) == 0
     listing = capsys.readouterr().out
     assert "quickstart" in listing and "paper/strip_65-50_AR1-10" in listing and "study/reference" in listing
-    assert "Quickstart: a small strip bridge" in listing
+    assert "Quickstart: a strip bridge" in listing
     assert cli.main(["scenes", "copy", "quickstart"]) == 0
     assert (tmp_path / "quickstart.toml").read_text() == (ROOT / "inputs" / "quickstart.toml").read_text()
     (tmp_path / "quickstart.toml").write_text("mine")

@@ -190,3 +190,26 @@ def test_no_fluid_inside_a_pad_moving_fast_and_hot(model):
         sim.advance(10)
         worst = max(worst, fluid_inside(sim))
     assert worst == 0
+
+
+@pytest.mark.slow
+def test_a_smooth_wall_droplet_advances_and_recedes_to_the_same_angle(tmp_path):
+    """The test that the smooth wall is ideal: at A_sw = -45 a droplet spreading from a
+    120-degree cap and one retracting from a flat 10-degree cap reach the same angle within
+    2 degrees (the calibration's settings, walls.friction = 1 to move the line faster:
+    the friction changes the dynamics, not the angle; about 6 CPU-minutes)."""
+    from analysis import droplet
+
+    from dpdbridge import INPUTS
+
+    angles = []
+    for start in (120.0, 10.0):
+        path = tmp_path / f"from_{start:g}.h5"
+        scene = scenes.parse((INPUTS / "droplet.toml").read_text(), overrides=[
+            "wetting.A_sw=-45.0", "walls.friction=1.0", f"geometry.initial_angle={start}", "run.steps=40000",
+            "run.equilibration=15000", "output.checkpoint=5000"])
+        simulation.run(scene, path)
+        r = droplet.analyze(path, discard=15000)
+        assert r["converged"] is not False, f"from {start} deg: still moving"
+        angles.append(r["contact_angle"])
+    assert abs(angles[0] - angles[1]) < 2.0, angles

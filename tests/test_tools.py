@@ -203,7 +203,8 @@ def test_the_stability_scan_finds_where_the_time_step_breaks():
 
 
 def test_every_study_run_is_a_valid_scene_with_the_shipped_tables():
-    """Each variant of the study parses (box sizes, preset keys, the Lucy run's own table)."""
+    """Each variant of the study parses (box sizes, preset keys; a variant with its own
+    calibration table gets its own walls)."""
     ref = scenes.parse(scenes.load_text(study.DEFAULT_SCENE))
     walls = study._walls(ref)
     for name, (_, _, own) in study.VARIANTS.items():

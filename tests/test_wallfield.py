@@ -247,7 +247,7 @@ def test_deep_inside_gives_the_ball(shape):
 
 
 def test_half_space_closed_forms():
-    """Wall filling z' < 0, particle at height z >= 0: the closed forms of the brief."""
+    """Wall filling z' < 0, particle at height z >= 0: the half-space closed forms (docs/walls.md)."""
     tab = wf.tables("s2")
     lo = np.array([0.0, 0.0, -50.0])
     hi = np.array([1.0, 1.0, 0.0])

@@ -330,15 +330,16 @@ DROP_SMALL = ["box.size=[34.0, 4.0, 12.0]", "geometry.radius=4.0", "wetting.A_sw
 
 
 def test_wettability_spreads_beads_and_orders_the_contact_angle(tmp_path):
-    """A wall twice as attractive as the liquid itself keeps a droplet spread (started at
-    20 deg it stays below 30 deg), a weak one beads a droplet started at 90 deg above
-    110 deg, and in between the angle rises monotonically as A_sw weakens."""
+    """On particle walls, a wall twice as attractive as the liquid itself keeps a droplet
+    spread (started at 20 deg it stays below 30 deg), a weak one beads a droplet started
+    at 90 deg above 110 deg, and in between the angle rises monotonically as A_sw weakens
+    (the smooth wall's droplets: tests/test_smooth_walls.py)."""
     from analysis import droplet
 
     angles = []
     for a_sw, start in ((-80.0, 20.0), (-28.0, 90.0), (-16.0, 90.0)):
         path = tmp_path / f"d{a_sw}.h5"
-        scene = scenes.parse(DROPLET, overrides=DROP_SMALL + [f"wetting.A_sw={a_sw}",
+        scene = scenes.parse(DROPLET, overrides=DROP_SMALL + ["walls.model='particles'", f"wetting.A_sw={a_sw}",
                                                               f"geometry.initial_angle={start}"])
         simulation.run(scene, path)
         r = droplet.analyze(path, discard=2000)
