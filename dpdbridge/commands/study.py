@@ -60,11 +60,13 @@ VARIANTS = {
                                     "shear.du=0.75", "shear.u_end=6.0"]),
     "h_8": ("resolution h/r_c", 8, ["geometry.h=8.0", "geometry.L=64.0", "box.size=[86.0, 4.0, 16.0]",
                                     "shear.du=1.0", "shear.u_end=8.0"]),
-    # the density kernel: LAMMPS' Lucy weight makes another liquid (denser, rho_l = 6.71,
-    # gamma = 9.1), so its walls come from its own calibration (inputs/calibration/lucy.toml)
-    "lucy": ("density kernel", "lucy", ["fluid.density_kernel='lucy'", "geometry.density=6.71",
-                                        "wetting.calibration='lucy'"]),
 }
+# The density kernel is not a variant on smooth walls yet: LAMMPS' Lucy weight makes
+# another liquid (denser, rho_l = 6.71, gamma = 9.1) whose walls need their own table, and
+# inputs/calibration/lucy.toml was measured on particle walls.  With a smooth-wall Lucy
+# table (dpdbridge calibrate --set fluid.density_kernel=lucy --set geometry.density=6.71)
+# the variant is ("density kernel", "lucy", ["fluid.density_kernel='lucy'",
+# "geometry.density=6.71", "wetting.calibration=TABLE"]).
 
 # the time steps of the stability scan (where the integration breaks), and the physical
 # time each one runs at u = 0
