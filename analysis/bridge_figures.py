@@ -1,4 +1,4 @@
-"""Figures of a bridge run (issue 5): the paper's Fig. 4 analogue, the contact lines and
+"""Figures of a bridge run: the paper's Fig. 4 analogue, the contact lines and
 snapshots of the bridge.
 
     from analysis import bridge_figures
@@ -239,7 +239,17 @@ def snapshot_figure(r, path, snapshot_u):
     fig, axes = plt.subplots(len(frames), 1, figsize=(8.5, 2.4 * len(frames) + 0.6),
                              sharex=True, squeeze=False, constrained_layout=True)
     colours = plt.get_cmap("tab10")
+    with output.open_run(r["file"]) as h5:
+        geo = json.loads(h5["parameters"].attrs["bridge"])
+    # smooth walls have no particles to show: draw the pads' boxes (the wetted faces and
+    # one r_c behind them), the top one displaced by the frame's u (at its gap at u = 0)
+    smooth = geo.get("walls_model") == "smooth"
     for ax, (t, uf, step, xyz, sp, names, box) in zip(axes[:, 0], frames):
+        if smooth:
+            half = 0.5 * r["L"]
+            for x0, z0, label in ((-half, geo["z_bottom"] - 1.0, "pads (smooth walls)"),
+                                  (uf - half, geo["z_top"], None)):
+                ax.add_patch(plt.Rectangle((x0, z0), r["L"], 1.0, color="0.6", lw=0, label=label))
         sp = np.zeros(xyz.shape[0], int) if sp is None else np.asarray(sp, int)
         x = np.mod(xyz[:, 0] - r["x_centre"] + 0.5 * box[0], box[0]) - 0.5 * box[0]
         for s in np.unique(sp):
