@@ -61,6 +61,9 @@ class RunKilled(Exception):
     """The child was killed or interrupted: the task is retried and resumes the run."""
 
 
+POLL_S = 5.0   # seconds between progress updates of a sweep (each reads every run's step count)
+
+
 def logger(quiet):
     """A log function: messages to stderr, or nowhere when quiet."""
     return (lambda m: None) if quiet else (lambda m: print(m, file=sys.stderr))
@@ -198,8 +201,8 @@ def finish(jobs, parallel, log, desc="runs", quiet=False, scheduler=None, cluste
             pending, ended = set(futures), 0
             bar.set_postfix_str(f"runs done 0/{len(jobs)}")
             while pending:
-                with contextlib.suppress(TimeoutError):
-                    wait(pending, timeout=1.0, return_when="FIRST_COMPLETED")
+                with contextlib.suppress(TimeoutError):   # the bar reads every run's file: not too often
+                    wait(pending, timeout=POLL_S, return_when="FIRST_COMPLETED")
                 for f in [f for f in pending if f.done()]:
                     pending.discard(f)
                     j, ended = futures[f], ended + 1
