@@ -11,8 +11,9 @@ COLUMNS = ("run", "pad", "θb-θt [deg]", "AR = h/L", "rel. error at u_max [%]",
            "u1 measured", "u1 model", "u2 measured", "u2 model", "R3 plateau F/(γW)", "-(cos θt + cos θb)",
            "χ²/n by model regime R1 · R2 · R3", "u-steps > u_max (outside the model)")
 
-# The seed paper's Table I: |relative error| of the analytic F(u_max) against its Surface
-# Evolver runs, in %, by theta_b-theta_t and AR = h/L (h0 = 25, 50, 100 um for L = 1 mm).
+# Table I of Mastrangeli et al., Microfluid. Nanofluid. 18, 695 (2015): |relative error|
+# of the analytic F(u_max) against its Surface Evolver runs, in %, by theta_b-theta_t and
+# AR = h/L (h0 = 25, 50, 100 um for L = 1 mm).
 PAPER_TABLE_I = {
     "0-0": {1 / 40: 2.7, 1 / 20: 4.2, 1 / 10: 7.4},
     "65-10": {1 / 40: 2.8, 1 / 20: 5.5, 1 / 10: 16.0},

@@ -1,8 +1,9 @@
 r"""Analytic quasi-static model of the lateral capillary force of a liquid bridge.
 
-Implements every equation of the seed paper *Modeling capillary forces for large
-displacements* (``shared/seed/000_f09b3745ec39ed02.txt``), with the typesetting
-slips fixed as in DESIGN.md §6.
+Implements every equation of M. Mastrangeli, G. Arutinov, E. C. P. Smits and
+P. Lambert, "Modeling capillary forces for large displacements", Microfluid.
+Nanofluid. 18, 695–708 (2015) ("the paper" below), with its typesetting slips read
+as in docs/model.md, "Reading the paper's equations".
 
 Geometry (paper's Fig. 1, 1-D model): two identical pads of side ``L``, gap ``h``;
 the top pad is displaced by ``u`` along x. Bottom pad spans ``[0, L]``, top pad
@@ -37,8 +38,8 @@ Conventions
   ``F`` are continuous there; ``k`` jumps (eqs. 13–15).
 * Energies are "up to a constant" (paper): here ``E(0) = 0``, i.e. ``E - E0``.
 
-Paper slips resolved (DESIGN §6)
---------------------------------
+Paper slips resolved (docs/model.md)
+------------------------------------
 * eqs. 13, 14, 16: ``sqrt(h+2+u^2)`` read as ``sqrt(h^2 + u^2)``;
 * eq. 15: ``F3 = -dE3/du`` (the text writes E2); same for eq. 17 (E3of);
 * eq. 5: both lines are the one inequality ``theta_min + theta_max >= pi/2``;
@@ -95,7 +96,7 @@ __all__ = [
     "within_paper_assumptions", "ModelCurve", "curve",
 ]
 
-# DESIGN §6 choice for u_max when eq. 12 diverges (an angle is exactly 0).
+# u_max = L/10 when eq. 12 diverges (an angle is exactly 0): see "Paper slips resolved".
 UMAX_FALLBACK_FRACTION = 0.1
 
 
@@ -179,7 +180,7 @@ def overflow_conditions(theta_b, theta_t):
 
     Returns ``(r1_to_r2, r2_to_r3)``:
     ``theta_min >= pi/2 - theta_max`` and ``theta_max >= pi/2 - theta_min``.
-    They are one and the same inequality, ``theta_b + theta_t >= pi/2`` (DESIGN §6).
+    They are one and the same inequality, ``theta_b + theta_t >= pi/2`` (docs/model.md).
     A tolerance of 1e-12 rad absorbs rounding at equality (e.g. 45°–45°).
     """
     tmax, tmin = theta_max(theta_b, theta_t), theta_min(theta_b, theta_t)
@@ -195,7 +196,7 @@ def overflow_free_topographic(theta_b, theta_t):
 
 
 def u_of_chemical(h, theta_of):
-    r"""Overflow onset over a chemical (wetting-contrast) edge, DESIGN §6:
+    r"""Overflow onset over a chemical (wetting-contrast) edge (docs/model.md):
     ``u_of = h tan(theta_of - pi/2) = -h cot theta_of`` (unit of ``h``).
 
     The obtuse edge angle ``pi/2 + atan(u/h)`` reaches the surroundings' advancing
@@ -205,7 +206,7 @@ def u_of_chemical(h, theta_of):
 
 
 def u_of_topographic(h, theta):
-    r"""Overflow onset over a vertical step (Gibbs, eq. 4 with phi = pi/2), DESIGN §6:
+    r"""Overflow onset over a vertical step (Gibbs, eq. 4 with phi = pi/2; docs/model.md):
     ``u_of = h tan theta`` where ``theta`` is the angle of the pad whose obtuse edge
     is considered (bottom pad: front edge; top pad: rear edge). Unit of ``h``."""
     return _scalar(np.asarray(h, float) * np.tan(np.asarray(theta, float)))
@@ -235,7 +236,7 @@ def u_max(L, h, theta_b, theta_t, fallback_fraction=UMAX_FALLBACK_FRACTION):
     r"""Eq. 12: ``u_max = [L + (h/2)(cot theta_b + cot theta_t)] / 10``. Unit of ``L``.
 
     Eq. 12 diverges when an angle is 0; then ``u_max = fallback_fraction * L``
-    (``L/10`` by default, DESIGN §6: the purely geometric bound ``u << L``).
+    (``L/10`` by default: the purely geometric bound ``u << L``; docs/model.md).
     """
     cb, ct = cot(theta_b), cot(theta_t)
     L = np.asarray(L, float)

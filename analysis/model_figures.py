@@ -1,4 +1,5 @@
-"""The seed paper's model panels (its Figs. 5, 11 and 14) as one figure.
+"""The model panels (Figs. 5, 11 and 14) of Mastrangeli et al., "Modeling capillary
+forces for large displacements", Microfluid. Nanofluid. 18, 695–708 (2015), as one figure.
 
 Each of those figures shows the analytic F(u) for one gap (h = 25, 50, 100 um;
 L = 1 mm, AR = h/L = 1/40, 1/20, 1/10) in four panels:
@@ -12,7 +13,7 @@ The captions do not list the angle pairs; we use the pairs of the paper's Table 
 which were simulated for every h: (a) 0–0, (b) 65–10, 65–35, 65–50, (c) 50–50,
 (d) 65–80 (theta_b–theta_t, degrees). Rows here are the three figures (h), columns
 the panels (a)–(d). The curve is drawn solid up to u_max (eq. 12; L/10 for 0–0,
-DESIGN §6) and faint beyond it.
+see docs/model.md) and faint beyond it.
 
 Usage: ``python -m analysis.model_figures OUT.png``
 """
@@ -104,7 +105,7 @@ def make_figure(path: str | None = None, L: float = L_UM, hs=H_UM, dpi: int = 15
             Line2D([], [], ls="", marker="v", color="k", label="$u_{max}$ (eq. 12)"),
             Line2D([], [], ls="", label="* violates eq. 5 (overflow over a vertical step)")]
     fig.legend(handles=keys, loc="outside lower center", ncol=8, fontsize=9, frameon=False)
-    fig.suptitle("Analytic capillary restoring force (seed paper, Figs. 5, 11, 14): "
+    fig.suptitle("Analytic capillary restoring force (Mastrangeli et al. 2015, Figs. 5, 11, 14): "
                  "L = 1 mm; F in units of γL; u_max = L/10 for 0°–0° (eq. 12 diverges)",
                  fontsize=12)
     if path:

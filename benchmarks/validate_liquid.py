@@ -1,4 +1,4 @@
-"""Physics validation of the MDPD liquid (issue: engine core).
+"""Physics validation of the MDPD liquid.
 
 Runs the free-surface slab of inputs/slab.toml in four variants and prints, for each,
 the plateau (liquid) density, the vapour density, the temperature and the surface

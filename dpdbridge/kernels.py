@@ -1,4 +1,4 @@
-"""Numba kernels of the MDPD model (DESIGN §2).
+"""Numba kernels of the MDPD model (docs/numerics.md).
 
 Pair force on i from j, r = |r_ij| < r_c, e = r_ij / r, r_ij = r_i - r_j:
 
