@@ -6,7 +6,7 @@ release on (t = 0) it stores the pad's x offset u(t), its velocity v(t), the flu
 on it F(t) and the contact lines of each sample.  This module gives
 
 * the regime at each time, measured from the contact lines (a pad's line is depinned
-  when its wet length, a running mean over SMOOTH samples, is shorter than the longest it
+  when its wet length, a running median over SMOOTH samples, is shorter than the longest it
   reaches in the run, when both its lines sit at the pad's edges, by more than DEPINNED
   r_c: R1 neither pad, R2 one, R3 both), and the model's from |u| against u1 = h cot theta_max, u2 = h cot
   theta_min; ``regime_order``: the measured regimes in the order they first appear (the
@@ -40,18 +40,18 @@ from .plotting import pyplot
 
 # r_c: a pad's line is depinned when its wet length is shorter than L by more than this
 DEPINNED = 1.0
-# samples in the running mean of the wet lengths (one sample's layer is noisy)
+# samples in the running median of the wet lengths (one sample's layer is noisy)
 SMOOTH = 21
 
 
-def _running_mean(x, n):
+def _running_median(x, n):
+    """The median of the n samples centred on each (a median: one sample whose contact
+    layer misses the liquid does not make a depinning)."""
     if x.shape[0] < n:
         return x
-    k = np.ones(n) / n
     pad = n // 2
     xp = np.pad(x, ((pad, pad),) + ((0, 0),) * (x.ndim - 1), mode="edge")
-    return np.stack([np.convolve(xp[:, j], k, mode="valid") for j in range(x.shape[1])], axis=1) if x.ndim == 2 \
-        else np.convolve(xp, k, mode="valid")
+    return np.median(np.lib.stride_tricks.sliding_window_view(xp, n, axis=0), axis=-1)
 
 
 def read(path):
@@ -76,7 +76,7 @@ def read(path):
 
 def regimes_measured(wet):
     """R1/R2/R3 per sample from the wet lengths [n, 2] (bottom, top)."""
-    w = _running_mean(wet, SMOOTH)
+    w = _running_median(wet, SMOOTH)
     depinned = (w < w.max(axis=0) - DEPINNED).sum(axis=1)
     return np.array(["R1", "R2", "R3"])[depinned]
 
@@ -259,9 +259,9 @@ def figure(r, path):
     for pad, c in (("bottom", "tab:blue"), ("top", "tab:orange")):
         w = np.array(r["wet_length"][pad])
         axw.plot(t, w, color=c, lw=0.6, alpha=0.4)
-        axw.plot(t, _running_mean(w, SMOOTH), color=c, lw=1.5, label=f"{pad} pad (running mean of {SMOOTH} samples)")
+        axw.plot(t, _running_median(w, SMOOTH), color=c, lw=1.5, label=f"{pad} pad (running median of {SMOOTH} samples)")
     for pad in ("bottom", "top"):
-        w = _running_mean(np.array(r["wet_length"][pad]), SMOOTH)
+        w = _running_median(np.array(r["wet_length"][pad]), SMOOTH)
         axw.axhline(w.max() - DEPINNED, color="0.5", ls=":", lw=1)
     axw.plot([], [], color="0.5", ls=":", lw=1, label=f"longest - {DEPINNED:g}: depinned below")
     axw.set_xlabel("t since release (tau)")
