@@ -129,9 +129,10 @@ def fit_table(points):
     return cols, np.array([len(g) for g in groups])
 
 
-def plot(cols, path, title, unconverged=()):
+def plot(cols, path, title, unconverged=(), young_checks=()):
     """theta against A_sw: the table's points (droplet: advancing and receding beside their
-    mean; Young route), its monotone PCHIP interpolant, and runs left out."""
+    mean; Young route), its monotone PCHIP interpolant, runs left out, and the Young route
+    where it checks a droplet point ((A_sw, theta, err) triples)."""
     plt = pyplot()
     A, th, err = (np.asarray(cols[k], dtype=float) for k in ("A_sw", "theta", "theta_err"))
     fig, ax = plt.subplots(figsize=(6.8, 4.6), constrained_layout=True)
@@ -150,6 +151,10 @@ def plot(cols, path, title, unconverged=()):
     if young.any():
         ax.errorbar(A[young], th[young], yerr=err[young], fmt="s", color="tab:purple", capsize=3,
                     label="Young route: films in a slit (1 s.e.)")
+    if len(young_checks):
+        ya, yt, ye = np.array(young_checks, dtype=float).T
+        ax.errorbar(ya + 0.4, yt, yerr=ye, fmt="s", color="tab:purple", mfc="none", capsize=3,
+                    label="Young route beside a droplet point: a check (1 s.e., shifted right)")
     if len(unconverged):
         ua, ut = np.array(unconverged).T
         ax.plot(ua, ut, "x", color="tab:red", label="left out: still drifting (last block)")
