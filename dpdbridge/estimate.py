@@ -29,7 +29,7 @@ def particles(scene):
     elif kind == "droplet":
         liquid = math.pi * geo["radius"] ** 2 * Ly
     elif kind == "bridge":
-        liquid = geo["L"] * geo["h"] * (Ly if geo["pad"] == "strip" else geo["L"])
+        liquid = geo["fill"] * geo["L"] * geo["h"] * (Ly if geo["pad"] == "strip" else geo["L"])
     elif kind == "slit":
         liquid = Lx * Ly * (geo["h"] if geo["film"] == "fill" else geo["thickness"])
     else:
