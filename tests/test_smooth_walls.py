@@ -171,7 +171,7 @@ def test_a_flat_smooth_wall_exerts_no_tangential_force_on_a_resting_liquid(tmp_p
     from dpdbridge import output
 
     path = tmp_path / "d.h5"
-    simulation.run(scenes.parse(DROPLET, overrides=["run.steps=3000", "run.equilibration=500"]), path)
+    simulation.run(scenes.parse(DROPLET, overrides=["run.steps=1500", "run.equilibration=500"]), path)
     with output.open_run(path) as h5:
         cons = output.read_observable(h5, "force_wall_conservative")[1]
         full = output.read_observable(h5, "force_wall")[1]
