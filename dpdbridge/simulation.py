@@ -126,7 +126,7 @@ class Simulation:
             self.neighbours.build(list_reference)
             self.neighbours.update(state.pos)
             self.forcefield.density(state, self.neighbours)
-        if self.walls is not None and self.walls.drive is not None and self.walls.drive.body:
+        if self.walls is not None and self.walls.pad_body:
             self.walls.measure_pad(state, self.neighbours, self.forcefield, self.integrator)
 
     def _make_walls(self, bodies, state, wall_density):
@@ -204,7 +204,7 @@ class Simulation:
                 "liquid_density": sc["geometry"]["density"], "contact_level": self.stages.level,
                 "x_edges": self.stages.probe.edges.tolist(), "x_centre": g["x_centre"],
                 "z_bottom": g["z_bottom"], "z_top": g["z_top"], "u_end": self.protocol.u_end,
-                "pad_mass": self.walls.drive.mass if self.walls.drive is not None and self.walls.drive.body else None}
+                "pad_mass": self.walls.pad_body.mass if self.walls.pad_body else None}
 
     def layout(self):
         """{solid name: (start, stop)}: where each solid's particles are (stored in the output)."""
@@ -273,7 +273,7 @@ class Simulation:
         if self.stages is None:
             return
         drive = self.walls.drive
-        if drive is not None and drive.body:
+        if self.walls.pad_body:
             st_x, x = output.read_observable(h5, "pad_position")
             st_v, v = output.read_observable(h5, "pad_velocity")
             k = int(np.searchsorted(st_x, self.state.step))

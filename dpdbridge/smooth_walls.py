@@ -243,7 +243,7 @@ class SmoothWalls(Walls):
 
     def record_impulses(self, on, st):
         # a released pad takes its friction's impulses every step
-        on = on or (self.drive is not None and self.drive.body)
+        on = on or self.pad_body is not None
         self.friction_impulse = np.zeros((self.n_fluid, len(self.solids), 3)) if on and self.gamma_w > 0 else None
 
     def exchange(self, st, dt, key):
@@ -252,8 +252,9 @@ class SmoothWalls(Walls):
         if self.gamma_w > 0 and self.weight is not None:
             friction(st.vel, st.tag, self.n_fluid, self.weight, self.svel, self.gamma_w, self.fluid.kT, dt, key,
                      st.step, self.friction_impulse)
-            if self.drive is not None and self.drive.body:
-                self.drive.take(self.friction_impulse[:, self.drive.s].sum(axis=0), st.step)
+            body = self.pad_body
+            if body:
+                body.take(self.friction_impulse[:, body.s].sum(axis=0), st.step)
 
     def _on_solids(self, st):
         """[ns, 3]: the field force of the fluid on each solid, minus the walls' field
@@ -272,7 +273,7 @@ class SmoothWalls(Walls):
         (the conservative force), plus the friction's impulse over dt (full)."""
         on_solids = self._on_solids(st)
         dt = integrator.dt
-        refl = self.momentum / max(self.momentum_steps, 1) / dt
+        refl = self._reflection_forces(dt)
         out = {}
         for s, sol in enumerate(self.solids):
             cons = on_solids[s] + refl[s]
@@ -280,6 +281,4 @@ class SmoothWalls(Walls):
             if self.friction_impulse is not None:
                 full = cons + self.friction_impulse[:, s].sum(axis=0) / dt
             out[sol.name] = (full, cons)
-        self.momentum[:] = 0.0
-        self.momentum_steps = 0
         return out

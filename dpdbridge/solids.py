@@ -127,33 +127,47 @@ class Walls:
         self.lo, self.hi = self.base_lo.copy(), self.base_hi.copy()
         self.svel = np.array([s.velocity for s in solids], dtype=np.float64).reshape(-1, 3)
 
+    @property
+    def pad_body(self):
+        """The released pad (shear.PadBody) the fluid pushes, or None."""
+        return self.drive if self.drive is not None and self.drive.body else None
+
     def after_drift(self, st, dt):
         """Move driven solids over the step just drifted, then reflect the fluid; a
         released pad takes the momentum of its reflections."""
-        body = self.drive is not None and self.drive.body
+        body = self.pad_body
         if self.drive is not None:
             self.drive.move(self, st, dt)
-        before = self.momentum[self.drive.s].copy() if body else None
+        before = self.momentum[body.s].copy() if body else None
         stuck = _reflect(st.pos, st.vel, self.n_fluid, self.lo, self.hi, self.faces, self.svel, self.box,
                          self.periodic, self.momentum, self.specular, st.force, dt)
         self.momentum_steps += 1
         if body:
-            self.drive.take(self.momentum[self.drive.s] - before, st.step)
+            body.take(self.momentum[body.s] - before, st.step)
         return stuck
+
+    def _reflection_forces(self, dt):
+        """[ns, 3]: the mean reflection momentum per unit time each solid took since the
+        last sample; starts the next sample's count."""
+        refl = self.momentum / max(self.momentum_steps, 1) / dt
+        self.momentum[:] = 0.0
+        self.momentum_steps = 0
+        return refl
 
     def before_drift(self, st, dt, key):
         """What the walls do to the fluid before the drift (a friction), then a released
         pad's first half-kick."""
         self.exchange(st, dt, key)
-        if self.drive is not None and self.drive.body:
-            self.drive.kick(st, dt)
+        if self.pad_body:
+            self.pad_body.kick(st, dt)
 
     def after_forces(self, st, nl, ff, integrator):
         """After a force evaluation: a released pad's force and its second half-kick."""
-        if self.drive is not None and self.drive.body:
+        body = self.pad_body
+        if body:
             self.measure_pad(st, nl, ff, integrator)
-            self.drive.kick(st, integrator.dt)
-            self.set_velocity(self.drive.s, st, self.drive.v)   # what the next step's friction sees
+            body.kick(st, integrator.dt)
+            self.set_velocity(body.s, st, body.v)   # what the next step's friction sees
 
     def measure_pad(self, st, nl, ff, integrator):
         """A released pad's force at the current positions (the start or resume of a run)."""
@@ -213,13 +227,14 @@ class ParticleWalls(Walls):
 
     def record_impulses(self, on, st):
         # a released pad takes its thermostat impulses every step
-        on = on or (self.drive is not None and self.drive.body)
+        on = on or self.pad_body is not None
         self.impulse = np.zeros((st.n, 3)) if on else None
 
     def exchange(self, st, dt, key):
-        if self.drive is not None and self.drive.body and self.impulse is not None:
-            sol = self.solids[self.drive.s]
-            self.drive.take(self.impulse[sol.start:sol.stop].sum(axis=0), st.step)
+        body = self.pad_body
+        if body and self.impulse is not None:
+            sol = self.solids[body.s]
+            body.take(self.impulse[sol.start:sol.stop].sum(axis=0), st.step)
 
     def pad_force(self, st, nl, ff, integrator, s):
         """The pair force of the fluid on solid s now (a released pad's: the conservative
@@ -246,7 +261,7 @@ class ParticleWalls(Walls):
         reflection momentum per unit time since the last sample."""
         fc, ft = self._wall_pair_forces(st, nl, ff, integrator)
         dt = integrator.dt
-        refl = self.momentum / max(self.momentum_steps, 1) / dt
+        refl = self._reflection_forces(dt)
         out = {}
         for s, sol in enumerate(self.solids):
             a, b = sol.start - self.n_fluid, sol.stop - self.n_fluid
@@ -255,6 +270,4 @@ class ParticleWalls(Walls):
             if self.impulse is not None:
                 full = full + self.impulse[sol.start:sol.stop].sum(axis=0) / dt
             out[sol.name] = (full, cons)
-        self.momentum[:] = 0.0
-        self.momentum_steps = 0
         return out
