@@ -81,12 +81,6 @@ def regimes_measured(wet):
     return np.array(["R1", "R2", "R3"])[depinned]
 
 
-def regimes_model(u, h, tb, tt):
-    u1, u2 = model.u1(h, tb, tt), model.u2(h, tb, tt)
-    a = np.abs(u)
-    return np.where(a <= u1, "R1", np.where(a <= u2, "R2", "R3"))
-
-
 def first_order(regimes):
     """The regimes in the order they first appear."""
     return list(dict.fromkeys(str(r) for r in regimes))
@@ -164,7 +158,7 @@ def analyze(path, discard=0, quasi_static=None):
     F = data["force_top"][:, 0]
     u0 = float(u[0])
     measured = regimes_measured(data["wet_length"])
-    modelled = regimes_model(u, h, tb, tt)
+    modelled = np.atleast_1d(model.regime(u, h, tb, tt))
     F3 = -gamma * W * (math.cos(tb) + math.cos(tt)) * math.copysign(1.0, u0)
     # the constant-force part: the samples before the first not-R3 one (both lines sliding)
     first_not3 = np.flatnonzero(measured != "R3")
@@ -258,11 +252,10 @@ def figure(r, path):
     ax.legend(fontsize=7, loc="upper right")
     for pad, c in (("bottom", "tab:blue"), ("top", "tab:orange")):
         w = np.array(r["wet_length"][pad])
+        smooth = _running_median(w, SMOOTH)
         axw.plot(t, w, color=c, lw=0.6, alpha=0.4)
-        axw.plot(t, _running_median(w, SMOOTH), color=c, lw=1.5, label=f"{pad} pad (running median of {SMOOTH} samples)")
-    for pad in ("bottom", "top"):
-        w = _running_median(np.array(r["wet_length"][pad]), SMOOTH)
-        axw.axhline(w.max() - DEPINNED, color="0.5", ls=":", lw=1)
+        axw.plot(t, smooth, color=c, lw=1.5, label=f"{pad} pad (running median of {SMOOTH} samples)")
+        axw.axhline(smooth.max() - DEPINNED, color="0.5", ls=":", lw=1)
     axw.plot([], [], color="0.5", ls=":", lw=1, label=f"longest - {DEPINNED:g}: depinned below")
     axw.set_xlabel("t since release (tau)")
     axw.set_ylabel("wet length (r_c)")
