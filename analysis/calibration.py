@@ -12,12 +12,18 @@ difference.  The Young route gives theta from flat films (no contact line: metho
 import math
 
 import numpy as np
-from scipy.interpolate import PchipInterpolator
+
+from dpdbridge.calibration import cos_theta_interpolant
 
 from .plotting import pyplot
 
 COLUMNS = ("A_sw", "theta", "theta_err", "theta_advancing", "theta_advancing_err", "theta_receding",
            "theta_receding_err", "method")
+
+
+def _weights(err):
+    """Inverse-variance weights, an error floored at 1e-3 degrees."""
+    return 1.0 / np.maximum(np.asarray(err, dtype=float), 1e-3) ** 2
 
 
 def _side(r):
@@ -39,7 +45,7 @@ def _one_side(results):
         return None
     if any(t == 0.0 for t, _ in sides):
         return (0.0, 0.0) if all(t == 0.0 for t, _ in sides) else None
-    w = np.array([1.0 / max(e, 1e-3) ** 2 for _, e in sides])
+    w = _weights([e for _, e in sides])
     t = np.array([t for t, _ in sides])
     return float(np.sum(w * t) / w.sum()), float(1.0 / math.sqrt(w.sum()))
 
@@ -80,7 +86,7 @@ def _pool_adjacent_violators(A, th, err):
     641, 1955): neighbours whose angles decrease are pooled into their weighted mean
     (weights 1/err^2), at their weighted mean A_sw, until the angles rise strictly.
     Returns the pooled points and, for each, the indices of the points it holds."""
-    w = 1.0 / np.maximum(err, 1e-3) ** 2
+    w = _weights(err)
     blocks = [[a, t, wt, [i]] for i, (a, t, wt) in enumerate(zip(A, th, w))]
     k = 0
     while k < len(blocks) - 1:
@@ -120,7 +126,7 @@ def fit_table(points):
         cols["A_sw"].append(float(a))
         cols["theta"].append(float(t))
         cols["theta_err"].append(float(e))
-        w = np.array([1.0 / max(keep[i]["theta_err"], 1e-3) ** 2 for i in g])
+        w = _weights([keep[i]["theta_err"] for i in g])
         for c in COLUMNS[3:7]:
             v = np.array([keep[i][c] for i in g])
             fin = np.isfinite(v)
@@ -137,7 +143,7 @@ def plot(cols, path, title, unconverged=(), young_checks=()):
     A, th, err = (np.asarray(cols[k], dtype=float) for k in ("A_sw", "theta", "theta_err"))
     fig, ax = plt.subplots(figsize=(6.8, 4.6), constrained_layout=True)
     a = np.linspace(A.min(), A.max(), 400)
-    cos = PchipInterpolator(A, np.cos(np.radians(th)))(a)
+    cos = cos_theta_interpolant(A, th)(a)
     ax.plot(a, np.degrees(np.arccos(np.clip(cos, -1, 1))), color="k", lw=1.5,
             label="the table: PCHIP interpolant of cos theta")
     young = np.array(["young" in m for m in cols["method"]])
@@ -164,4 +170,4 @@ def plot(cols, path, title, unconverged=(), young_checks=()):
     ax.set_title(title, fontsize=9)
     ax.legend(fontsize=7)
     fig.savefig(path, dpi=130)
-    pyplot().close(fig)
+    plt.close(fig)

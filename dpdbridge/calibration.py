@@ -66,10 +66,9 @@ class Table:
     def cos_theta(self, a_sw):
         """cos theta of A_sw (the table's interpolant), nan outside the table; a_sw may be
         an array."""
-        order = np.argsort(self.A_sw)
-        A = self.A_sw[order]
-        out = PchipInterpolator(A, np.cos(np.radians(self.theta[order])))(a_sw)
-        return np.where((np.asarray(a_sw) >= A[0]) & (np.asarray(a_sw) <= A[-1]), out, np.nan)
+        out = cos_theta_interpolant(self.A_sw, self.theta)(a_sw)
+        a = np.asarray(a_sw)
+        return np.where((a >= self.A_sw.min()) & (a <= self.A_sw.max()), out, np.nan)
 
     def check_liquid(self, fluid, key="wetting.calibration"):
         """A CalibrationError naming the first fluid key that differs from the table's liquid."""
@@ -92,6 +91,14 @@ class Table:
                 raise CalibrationError(f"{key}: {self.path} was measured on walls.{k} = {self.walls.get(k)!r}, the "
                                        f"scene has {walls[k]!r}; name a table of this wall model (or calibrate it) "
                                        "or give A_sw")
+
+
+def cos_theta_interpolant(A_sw, theta):
+    """The table's interpolant through points (A_sw, theta in degrees) in any order: cos
+    theta against A_sw, monotone PCHIP (module docstring)."""
+    A_sw, theta = np.asarray(A_sw, dtype=float), np.asarray(theta, dtype=float)
+    order = np.argsort(A_sw)
+    return PchipInterpolator(A_sw[order], np.cos(np.radians(theta[order])))
 
 
 def find(name):
