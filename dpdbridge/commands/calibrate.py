@@ -170,9 +170,9 @@ def main(args):
     st = (gamma, gamma_err, args.surface_tension_source) if args.surface_tension else (np.nan, np.nan, "not given")
     command = "dpdbridge calibrate " + " ".join(shlex.quote(a) for a in sys.argv[2:]) if len(sys.argv) > 2 else \
         "dpdbridge calibrate"
-    spent = [cost(p) for p in [j.path for j in jobs] + [Path(p) for p in args.include or []]]
-    extra = {"runs": len(jobs) + len(args.include or []),
-             "steps_per_run": sorted({steps_done(p) for p in [j.path for j in jobs] + list(args.include or [])}),
+    every_run = [j.path for j in jobs] + [Path(p) for p in args.include or []]
+    spent = [cost(p) for p in every_run]
+    extra = {"runs": len(every_run), "steps_per_run": sorted({steps_done(p) for p in every_run}),
              "runs_per_point": [int(n) for n in pooled]}
     if all(c["cpu_s"] > 0 for c in spent):
         extra["cpu_seconds_all_runs"] = round(sum(c["cpu_s"] for c in spent), 1)
