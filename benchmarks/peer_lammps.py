@@ -4,7 +4,7 @@ liquid, measured in one session, interleaved so that both see the same machine l
 LAMMPS comes from PyPI in a venv of its own (not a dependency of dpdbridge):
 
     python3 -m venv lmp-venv && lmp-venv/bin/pip install "lammps[mpi]"
-    python benchmarks/peer_lammps.py --lammps-venv lmp-venv [--particles 8000 32000 128000] [--repeats 3]
+    python benchmarks/peer_lammps.py --lammps-venv lmp-venv [--particles 8000 32000 128000] [--repeats 3] [--kernel lucy]
 
 For each N: LAMMPS on 1 and 2 MPI ranks (in.mdpd_bulk after in.mdpd_bulk_prep), dpdbridge
 on 1 and 2 threads with both integrators; the median of --repeats runs of each, and the
@@ -20,7 +20,6 @@ import subprocess
 import sys
 from pathlib import Path
 
-from dpdbridge import bench
 
 HERE = Path(__file__).resolve().parent / "lammps"
 
@@ -56,6 +55,8 @@ def main(argv=None):
     p.add_argument("--work", default="peer_work", help="folder for LAMMPS data files")
     p.add_argument("--particles", type=int, nargs="+", default=[8000, 32000, 128000])
     p.add_argument("--repeats", type=int, default=3)
+    p.add_argument("--kernel", choices=["warren", "lucy"], default="warren",
+                   help="dpdbridge's density kernel (LAMMPS mdpd/rhosum is always Lucy's)")
     p.add_argument("--out", default="peer_lammps.json")
     args = p.parse_args(argv)
     work = Path(args.work)
@@ -68,17 +69,18 @@ def main(argv=None):
             for ranks in (1, 2):
                 runs.setdefault(f"lammps_np{ranks}", []).append(lammps_rate(args.lammps_venv, work, n, ranks, nsteps))
                 for integ in ("mvv", "shardlow"):
-                    r = subprocess.run([sys.executable, "-m", "dpdbridge.cli", "bench", "--particles", str(n),
-                                        "--threads", str(ranks), "--integrator", integ, "--json"],
+                    r = subprocess.run([sys.executable, "-m", "dpdbridge.commands.cli", "bench", "--particles", str(n),
+                                        "--threads", str(ranks), "--integrator", integ, "--kernel", args.kernel,
+                                        "--json"],
                                        check=True, capture_output=True, text=True).stdout
                     runs.setdefault(f"dpdbridge_{integ}_t{ranks}", []).append(json.loads(r)["particle_steps_per_s"])
         med = {k: statistics.median(v) for k, v in runs.items()}
-        row = {"particles": n, "median": med, "runs": runs}
+        row = {"particles": n, "kernel": args.kernel, "median": med, "runs": runs}
         for integ in ("mvv", "shardlow"):
             for t in (1, 2):
                 row[f"ratio_{integ}_t{t}"] = med[f"dpdbridge_{integ}_t{t}"] / med[f"lammps_np{t}"]
         rows.append(row)
-        print(f"N={n}: " + ", ".join(f"{k} {v / 1e6:.3f} M/s" for k, v in med.items()), flush=True)
+        print(f"N={n} ({args.kernel}): " + ", ".join(f"{k} {v / 1e6:.3f} M/s" for k, v in med.items()), flush=True)
         print("   ratios to LAMMPS at the same core count: " +
               ", ".join(f"{k[6:]} {v:.2f}" for k, v in row.items() if k.startswith("ratio")), flush=True)
     Path(args.out).write_text(json.dumps(rows, indent=2))
