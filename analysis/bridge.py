@@ -50,7 +50,7 @@ import numpy as np
 from dpdbridge import output
 from dpdbridge.contact import CONTACT_LINES, PADS, pad_lines
 
-from . import model
+from . import capillary2d, model
 from .blocking import block_average
 
 REQUIRED_KEYS = ("L", "h", "pad", "theta_bottom", "theta_top", "surface_tension", "x_edges", "x_centre")
@@ -202,6 +202,13 @@ def read_bridge_parameters(h5, path):
                          f"(got {bridge['pad']!r})")
     if bridge["pad"] == "strip" and bridge.get("width") is None:
         raise ValueError(f"{path}: /parameters bridge lacks width (needed for strip pads)")
+    if "wall_thickness" not in bridge and "scene" in attrs:
+        # runs written before the pads' thickness was recorded: it is in the scene
+        import tomllib
+        try:
+            bridge["wall_thickness"] = float(tomllib.loads(str(attrs["scene"]))["geometry"]["wall_thickness"])
+        except (KeyError, TypeError, ValueError, tomllib.TOMLDecodeError):
+            pass
     return bridge
 
 
@@ -291,6 +298,7 @@ class Setup:
     liquid_density: float | None
     u_max: float
     estimator: str            # F's estimator: 'conservative' (smooth walls) or 'full'
+    thickness: float = 1.0    # the pads' thickness (their side faces' height)
 
     @property
     def radians(self):
@@ -324,7 +332,8 @@ class Setup:
                    bridge.get("theta_of"), bridge.get("confinement", "topographic"),
                    np.asarray(bridge["x_edges"], dtype=float), float(bridge["x_centre"]), float(level),
                    None if rho_l is None else float(rho_l), umax,
-                   "conservative" if bridge.get("walls_model") == "smooth" else "full")
+                   "conservative" if bridge.get("walls_model") == "smooth" else "full",
+                   float(bridge.get("wall_thickness", 1.0)))
 
 
 # at u = 0 a bridge whose lines sit further than this fraction of L inside its pads does
@@ -335,17 +344,20 @@ FILLED_FRACTION = 0.98
 def _note_unfilled_pads(rows, L, notes):
     """A note when, at u = 0, the liquid does not reach the pads' edges: it then slides on
     ideal pads until a line meets an edge, and R1 (lines pinned at the edges) is not the
-    model's."""
+    model's.  True if it noted so."""
     if not rows or abs(rows[0]["u"]) > 1e-9:
-        return
+        return False
     wet = {p: rows[0].get(f"wet_{p}") for p in PADS}
     if any(w is None or not np.isfinite(w) for w in wet.values()):
-        return
+        return False
     least = min(wet.values()) / L
     if least < FILLED_FRACTION:
         notes.append(f"at u = 0 the liquid wets {wet['bottom'] / L:.3f} of the bottom pad and {wet['top'] / L:.3f} "
-                     f"of the top one: it does not reach the pads' edges, where the model puts its lines; "
-                     f"geometry.fill about {1 / least:.3f} times this run's fills them")
+                     f"of the top one: it does not reach the pads' edges, where the model (and the capillary "
+                     f"reference, area L h) puts its lines; geometry.fill about {1 / least:.3f} times this "
+                     f"run's fills them")
+        return True
+    return False
 
 
 def _pad_lines(setup, bottom, top, u):
@@ -483,6 +495,100 @@ class ModelComparison:
                                   int(k.sum())]
 
 
+class CapillaryReference:
+    """The strip bridge's exact capillary statics (`analysis.capillary2d`) at the run's u:
+    circular menisci of one curvature, the liquid's cross-section held at L h (the block
+    the bridge is built as: straight menisci at rest, the analytic model's start), Gibbs'
+    criterion at the pads' edges, overflow down their side faces.  The analytic model
+    lets the receding lines slide whatever the area; this reference holds the area, which
+    is what a particle simulation does.  Only for strip pads under topographic
+    confinement (``applicable``); otherwise every result is None."""
+
+    GRID = 8   # reference states per h of u, between the run's own u (the sweep follows its branch)
+
+    def __init__(self, setup, comparison, filled=True):
+        s, m = setup, comparison
+        self.filled = bool(filled)   # False: at u = 0 the lines lie inside the pads (area < L h)
+        self.applicable = s.pad == "strip" and s.confinement == "topographic"
+        self.F = self.wet = self.lines = None
+        self.u1 = self.u2 = self.rel = self.rel_err = self.F_at_umax = None
+        self.plateau = self.plateau_err = self.plateau_ref = None
+        self.area, self.L = s.L * s.h, s.L
+        if not self.applicable or m.u.size == 0:
+            return
+        tb, tt, _ = s.radians
+        u = m.u
+        grid = np.union1d(np.arange(0.0, max(u.max(), s.u_max) + 1e-9, s.h / self.GRID), np.r_[u, s.u_max])
+        states = capillary2d.sweep(grid, s.L, s.h, tb, tt, self.area, s.thickness)
+        ok = np.array([st is not None for st in states])
+        self.grid = grid[ok]
+        st = [x for x in states if x is not None]
+        if not st:
+            return
+        Fg = np.array([x.Fx for x in st])
+        wet = np.array([x.wet for x in st])
+        lines = np.array([x.lines for x in st])
+        at = lambda v: np.interp(u, self.grid, v, left=np.nan, right=np.nan)
+        self.F = at(Fg)
+        self.wet = {p: at(wet[:, i]) for i, p in enumerate(PADS)}
+        self.lines = {k: at(lines[:, i]) for i, k in enumerate(CONTACT_LINES)}
+        self.F_grid, self.wet_grid = Fg, wet
+        # where each receding line leaves its edge (bottom pad's rear, top pad's front):
+        # the first grid state with it receded, bisected against the one before
+        tol = 1e-6 * s.L
+        leave = {}
+        for p, key in (("bottom", "receded_bottom"), ("top", "receded_top")):
+            j = next((i for i, x in enumerate(st) if getattr(x, key) > tol), None)
+            if j is None or j == 0:
+                leave[p] = None if j is None else float(st[0].u)
+                continue
+            a, b = st[j - 1], st[j]
+            for _ in range(8):
+                mid = capillary2d.solve(0.5 * (a.u + b.u), s.L, s.h, tb, tt, self.area, s.thickness, prev=a)
+                if mid is None:
+                    break
+                a, b = (a, mid) if getattr(mid, key) > tol else (mid, b)
+            leave[p] = float(b.u)
+        seen = sorted(v for v in leave.values() if v is not None)
+        self.leave = leave
+        self.u1 = seen[0] if seen else None
+        self.u2 = seen[1] if len(seen) > 1 else None
+        self.F_at_umax = float(np.interp(s.u_max, self.grid, Fg)) if self.grid[-1] >= s.u_max else None
+        if m.umax_reached and self.F_at_umax:
+            q, q_err = _ratio_at(u, m.Fg, m.Fg_err, self.F, s.u_max)
+            self.rel = q - 1.0
+            self.rel_err = math.hypot(q_err, q * s.gamma_err / s.gamma)
+        # the same R3 u-steps as the model's plateau, against this reference's mean there
+        r3 = np.array([g == "R3" for g in m.regime_model], dtype=bool) & np.isfinite(m.Fg) & np.isfinite(self.F)
+        if r3.any():
+            self.plateau, self.plateau_err = _mean_of(m.Fg, m.Fg_err, r3)
+            self.plateau_ref = float(self.F[r3].mean())
+        k = np.isfinite(m.Fg) & np.isfinite(self.F) & (m.Fg_err > 0) & ~m.beyond_u_max
+        self.chi2 = [_json_float(np.sum(((m.Fg - self.F)[k] / m.Fg_err[k]) ** 2)), int(k.sum())] if k.any() else None
+
+    def summary(self):
+        if not self.applicable:
+            return None
+        grid = self.F is not None
+        return {"area": self.area, "pads_filled_at_rest": self.filled,
+                "F_over_gammaL": None if self.F is None else _json_list(self.F),
+                "u_grid": _json_list(self.grid) if grid else None,
+                "F_grid": _json_list(self.F_grid) if grid else None,
+                "wet_fraction_grid": ({p: _json_list(self.wet_grid[:, i] / self.L) for i, p in enumerate(PADS)}
+                                      if grid else None),
+                "wet_fraction": None if self.wet is None else {p: _json_list(v / self.L) for p, v in self.wet.items()},
+                "u_leaves_edge": self.leave if self.F is not None else None,
+                "u1": _json_float(self.u1) if self.u1 is not None else None,
+                "u2": _json_float(self.u2) if self.u2 is not None else None,
+                "F_at_umax": _json_float(self.F_at_umax) if self.F_at_umax is not None else None,
+                "rel_err_at_umax": None if self.rel is None else _json_float(self.rel),
+                "rel_err_at_umax_err": None if self.rel_err is None else _json_float(self.rel_err),
+                "R3_mean": None if self.plateau is None else _json_float(self.plateau),
+                "R3_mean_err": None if self.plateau_err is None else _json_float(self.plateau_err),
+                "R3_mean_reference": None if self.plateau_ref is None else _json_float(self.plateau_ref),
+                "chi2": getattr(self, "chi2", None)}
+
+
 class Hysteresis:
     """The return branch (shear.sweep = 'return') against the outbound one: the return
     force minus the outbound force at the same u (matched to a tenth of the smallest
@@ -573,8 +679,9 @@ class BridgeAnalysis:
         # after it (shear.sweep = 'return') form the return branch, reported on its own
         k_out = int(np.argmax([r["u"] for r in rows])) + 1
         self.stages, back = rows[:k_out], rows[k_out:]
-        _note_unfilled_pads(self.stages, self.setup.L, self.notes)
+        unfilled = _note_unfilled_pads(self.stages, self.setup.L, self.notes)
         self.model = ModelComparison(self.setup, self.stages, self.notes)
+        self.capillary = CapillaryReference(self.setup, self.model, filled=not unfilled)
         self.hysteresis = Hysteresis(back, self.model) if back else None
         return self
 
@@ -631,6 +738,7 @@ class BridgeAnalysis:
             "R3_plateau_model": _json_float(m.plateau_model),
             "R3_plateau_n": m.plateau_n, "R3_plateau_n_beyond_u_max": m.plateau_n_beyond,
             "chi2_by_regime": m.chi2,
+            "capillary": self.capillary.summary(),
             "return": None if self.hysteresis is None else self.hysteresis.summary(),
             "notes": self.notes,
         }
@@ -714,6 +822,23 @@ def format_summary(result):
                      + (f", {beyond} of them beyond u_max: outside the model" if beyond else "")
                      + f"): F/(gamma {norm}) = {r['R3_plateau']:.4f} +- {r['R3_plateau_err']:.4f}, model "
                      f"-(cos theta_t + cos theta_b) = {r['R3_plateau_model']:.4f}")
+    cap = r.get("capillary")
+    if cap and cap.get("F_over_gammaL") is not None:
+        lv = cap["u_leaves_edge"]
+        lines.append("capillary statics with the area held (strip: circular menisci, Gibbs' criterion at the "
+                     f"edges, area L h = {cap['area']:.4g}): the bottom pad's line leaves its edge at u = "
+                     f"{_f(lv['bottom'], none='never (in range)')}, the top pad's at u = "
+                     f"{_f(lv['top'], none='never (in range)')}"
+                     + ("" if cap["pads_filled_at_rest"] else
+                        "; this run's pads are not filled at u = 0, so it does not describe this run"))
+        if cap["rel_err_at_umax"] is not None:
+            lines.append(f"  at u_max: F/(gamma {norm}) capillary {cap['F_at_umax']:.4f}, measured against it "
+                         f"{100 * cap['rel_err_at_umax']:+.1f} +- {100 * cap['rel_err_at_umax_err']:.1f} %")
+        if cap["R3_mean"] is not None:
+            lines.append(f"  over the model's R3 u-steps: measured {cap['R3_mean']:.4f} +- {cap['R3_mean_err']:.4f}, "
+                         f"capillary {cap['R3_mean_reference']:.4f}")
+        if cap["chi2"] is not None:
+            lines.append(f"  chi2 against it over u <= u_max: {cap['chi2'][0]:.1f} for {cap['chi2'][1]} u")
     ret = r.get("return")
     if ret:
         lines.append(f"return branch: {len(ret['u'])} u-steps back to u = {ret['u'][-1]:.3g}; hysteresis "

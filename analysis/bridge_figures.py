@@ -119,6 +119,13 @@ def force_figure(r, path):
         curves.append(model.F3(x, tb, tt))
         ax.plot(x / h, curves[-1], ls="-.", lw=1, color="tab:green", label="$F_3$ (sliding)")
     ax.plot(x / h, curves[1], color="k", lw=2, label="model")
+    cap = r.get("capillary")
+    if cap and cap.get("F_over_gammaL") is not None:
+        cu, cf = _arr(cap["u_grid"]), _arr(cap["F_grid"])
+        ok = np.isfinite(cf) & (cu <= xmax)
+        ax.plot(cu[ok] / h, cf[ok], color="tab:purple", lw=1.6, ls=(0, (5, 2)),
+                label="capillary, area held")
+        curves.append(cf[ok])
     data = []
     if r.get("F_conservative") is not None:
         scale = r["surface_tension"] * r["length_normal"]
@@ -147,6 +154,12 @@ def force_figure(r, path):
             _errorbars(axw, _arr(ret["u"]) / h, _arr(ret["wet_length"][p]) / r["L"],
                        _arr(ret["wet_length_err"][p]) / r["L"], ls=":", marker="D", ms=3, mfc="none", lw=0.8,
                        color=col, capsize=2, label=f"{p} pad, return")
+    if cap and cap.get("wet_fraction_grid") is not None:
+        cu = _arr(cap["u_grid"])
+        for p, col in (("bottom", "tab:brown"), ("top", "tab:olive")):
+            wf = _arr(cap["wet_fraction_grid"][p])
+            ok = np.isfinite(wf) & (cu <= xmax)
+            axw.plot(cu[ok] / h, wf[ok], color=col, lw=1.2, ls=(0, (5, 2)), label=f"{p}, capillary")
     _bounds(axw, r, label=False)
     _outside_model(axw, r, xmax, label=False)
     axw.set_xlabel("$u/h$")
@@ -154,7 +167,9 @@ def force_figure(r, path):
     axw.set_xlim(0, xmax / h)
     axw.grid(alpha=0.3)
     axw.legend(loc="center left", bbox_to_anchor=(1.01, 0.5), fontsize=8)
-    _caption(fig, FORCE_ERRORS)
+    _caption(fig, FORCE_ERRORS + ("\ncapillary, area held: the strip's exact statics with its cross-section kept at "
+                                  "L h (circular menisci, Gibbs' criterion at the pads' edges; analysis.capillary2d)"
+                                  if cap and cap.get("F_grid") is not None else ""))
     fig.savefig(path, dpi=150)
     plt.close(fig)
     return fig

@@ -8,6 +8,7 @@ flagged in that column, and an R3 plateau averaged over such u-steps says how ma
 from pathlib import Path
 
 COLUMNS = ("run", "pad", "θb-θt [deg]", "AR = h/L", "rel. error at u_max [%]", "paper's SE error [%]",
+           "capillary (area held): F(u_max)/(γW) · measured against it [%] · model against it [%]",
            "u1 measured", "u1 model", "u2 measured", "u2 model", "R3 plateau F/(γW)", "-(cos θt + cos θb)",
            "χ²/n by model regime R1 · R2 · R3", "u-steps > u_max (outside the model)")
 
@@ -52,7 +53,21 @@ def table_row(result: dict) -> dict:
         "R3_plateau_n": r["R3_plateau_n"], "R3_plateau_n_beyond_u_max": r["R3_plateau_n_beyond_u_max"],
         "n_u": len(r["u"]), "n_beyond_u_max": sum(r["beyond_u_max"]),
         "paper_SE_error_percent": paper_error(f"{r['theta_bottom']:g}-{r['theta_top']:g}", r["h"] / r["L"]),
+        "capillary": r.get("capillary"), "F_model_at_umax": r.get("F_model_at_umax"),
     }
+
+
+def _capillary_cell(row) -> str:
+    """The strip's capillary reference at u_max, the run against it, the model against it."""
+    cap = row.get("capillary")
+    if not cap or cap.get("F_at_umax") is None:
+        return "-"
+    fc = cap["F_at_umax"]
+    meas = ("-" if cap.get("rel_err_at_umax") is None else
+            f"{100 * cap['rel_err_at_umax']:+.1f} ± {100 * cap['rel_err_at_umax_err']:.1f}")
+    fm = row.get("F_model_at_umax")
+    mod = "-" if fm is None or fc == 0 else f"{100 * (fm / fc - 1):+.1f}"
+    return f"{fc:.3f} · {meas} · {mod}" + ("" if cap.get("pads_filled_at_rest", True) else " (pads not filled)")
 
 
 def _cell(x, fmt="{:.3g}"):
@@ -75,7 +90,7 @@ def markdown_table(rows: list[dict]) -> str:
             plat += f" ({row['R3_plateau_n_beyond_u_max']} of {row['R3_plateau_n']} u-steps > u_max)"
         beyond = f"{row['n_beyond_u_max']} of {row['n_u']}" if row["n_beyond_u_max"] else "none"
         body.append((Path(row["file"]).name, row["pad"], row["theta"], f"{row['AR']:.3g}", rel,
-                     _cell(row.get("paper_SE_error_percent"), "{:.1f}"),
+                     _cell(row.get("paper_SE_error_percent"), "{:.1f}"), _capillary_cell(row),
                      _cell(row["u1_measured"]), _cell(row["u1_model"]),
                      _cell(row["u2_measured"]), _cell(row["u2_model"]), plat,
                      _cell(row.get("R3_plateau_model"), "{:.3f}"), _chi2_cell(row.get("chi2_by_regime") or {}),

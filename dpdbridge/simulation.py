@@ -203,7 +203,8 @@ class Simulation:
                 "surface_tension_err": cal.get("surface_tension_err"),
                 "liquid_density": sc["geometry"]["density"], "contact_level": self.stages.level,
                 "x_edges": self.stages.probe.edges.tolist(), "x_centre": g["x_centre"],
-                "z_bottom": g["z_bottom"], "z_top": g["z_top"], "u_end": self.protocol.u_end,
+                "z_bottom": g["z_bottom"], "z_top": g["z_top"], "wall_thickness": g["t"],
+                "u_end": self.protocol.u_end,
                 "pad_mass": self.walls.pad_body.mass if self.walls.pad_body else None}
 
     def layout(self):

@@ -48,8 +48,9 @@ def _profile(x, rear, front, rho, width=0.5):
 
 def write_bridge_run(path, L=20.0, h=5.0, W=10.0, tb=65.0, tt=50.0, us=None, n=128,
                      bias=1.0, sigma=2.0, phi=0.5, pad="strip", seed=0, frames=True,
-                     gamma=7.0, gamma_err=0.07, bridge_attr=True, skip=(), hysteresis=0.0):
-    """A synthetic bridge run in the engine's layout; returns the true u-steps."""
+                     gamma=7.0, gamma_err=0.07, bridge_attr=True, skip=(), hysteresis=0.0, force=None):
+    """A synthetic bridge run in the engine's layout; returns the true u-steps.  force:
+    F/(gamma W) as a function of u (default: the analytic model's)."""
     rng = np.random.default_rng(seed)
     us = np.arange(0.0, 6.01, 0.25) if us is None else np.asarray(us, float)
     rho, every, stage_len, eq = 6.0, 10, 10 * n + 500, 500
@@ -63,7 +64,8 @@ def write_bridge_run(path, L=20.0, h=5.0, W=10.0, tb=65.0, tt=50.0, us=None, n=1
     for k, u in enumerate(us):
         st = k * stage_len + eq + every * np.arange(n)
         steps.append(st)
-        F = bias * norm * float(model.force(u, h, math.radians(tb), math.radians(tt)))
+        F = bias * norm * float(model.force(u, h, math.radians(tb), math.radians(tt)) if force is None
+                                else force(u))
         if k > int(np.argmax(us)):                  # the return branch
             F += hysteresis * norm
         obs["u"].append(np.full(n, u))
@@ -434,3 +436,32 @@ def test_the_force_figure_shows_every_point_with_its_error_bar(tmp_path):
     fig = bridge_figures.contact_line_figure(r, tmp_path / "c.png")
     assert "1 s.e." in " ".join(t.get_text() for t in fig.texts)
     assert "bottom pad's centre" in fig.axes[0].get_ylabel()
+
+
+def test_strip_runs_get_the_capillary_reference_and_square_ones_do_not(tmp_path, result):
+    cap = result["capillary"]
+    assert cap is not None and cap["area"] == pytest.approx(20.0 * 5.0)
+    # while the lines are pinned the reference is the model's elastic branch
+    u, Fg = np.array(cap["u_grid"]), np.array(cap["F_grid"])
+    pinned = (u > 0) & (u < 0.9 * float(model.u1(5.0, math.radians(65), math.radians(50))))
+    assert np.allclose(Fg[pinned], model.F1(u[pinned], 5.0), atol=1e-6)
+    assert cap["u_leaves_edge"]["bottom"] == pytest.approx(5.0 / math.tan(math.radians(65)), abs=0.05)
+    assert result["capillary"]["pads_filled_at_rest"] is True
+    sq = tmp_path / "sq.h5"
+    write_bridge_run(sq, pad="square", us=np.arange(0.0, 2.01, 0.5), frames=False)
+    assert bridge.analyze(sq)["capillary"] is None
+
+
+def test_a_run_on_the_capillary_curve_has_no_error_against_it(tmp_path):
+    from analysis import capillary2d
+    L, h, tb, tt = 20.0, 5.0, math.radians(65), math.radians(50)
+    us = np.arange(0.0, 6.01, 0.5)
+    ref = {float(s.u): s.Fx for s in capillary2d.sweep(us, L, h, tb, tt, L * h)}
+    path = tmp_path / "cap.h5"
+    write_bridge_run(path, us=us, force=lambda u: ref[float(u)], frames=False)
+    r = bridge.analyze(path)
+    cap = r["capillary"]
+    assert abs(cap["rel_err_at_umax"]) < 3 * cap["rel_err_at_umax_err"] + 1e-3
+    assert cap["chi2"][0] < 3 * cap["chi2"][1]
+    text = bridge.format_summary(r)
+    assert "capillary statics with the area held" in text and "measured against it" in text
