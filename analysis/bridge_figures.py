@@ -283,6 +283,56 @@ def snapshot_figure(r, path, snapshot_u):
     return True
 
 
+def density_map_figure(r, path, snapshot_u, bin_x=0.5, bin_z=0.25):
+    """The liquid's number density in x-z (averaged over y) near both menisci at the
+    chosen u, one frame each, with the pads' outlines and the contour at half the liquid
+    density (the level the contact lines use): where the menisci bulge, and whether the
+    liquid runs over a pad's edge onto its side face.  Returns False (nothing written)
+    when the run holds no frames."""
+    frames = _frames_at(r["file"], snapshot_u)
+    if not frames:
+        return False
+    plt = _pyplot()
+    with output.open_run(r["file"]) as h5:
+        geo = json.loads(h5["parameters"].attrs["bridge"])
+    L, h = r["L"], r["h"]
+    t = float(geo.get("wall_thickness", 1.0))
+    zb, zt = geo["z_bottom"], geo["z_top"]
+    level = r["contact_level"]
+    rho_max = 2.0 * (r["liquid_density"] or 2.0 * level)
+    fig, axes = plt.subplots(len(frames), 2, figsize=(10.5, 2.3 * len(frames) + 0.8), squeeze=False,
+                             constrained_layout=True)
+    ez = np.arange(zb - t - 0.5, zt + t + 0.5 + bin_z, bin_z)
+    mesh = None
+    for row, (_, uf, step, xyz, sp, names, box) in enumerate(frames):
+        fluid = np.ones(xyz.shape[0], bool) if sp is None else np.asarray(sp, int) == 0
+        x = np.mod(xyz[fluid, 0] - r["x_centre"] + 0.5 * box[0], box[0]) - 0.5 * box[0]
+        z = xyz[fluid, 2]
+        for col, (x0, x1, side) in enumerate(((-0.5 * L - 5.0, -0.5 * L + uf + 7.0, "rear (left) meniscus"),
+                                              (0.5 * L - 5.0, 0.5 * L + uf + 7.0, "front (right) meniscus"))):
+            ax = axes[row, col]
+            ex = np.arange(x0, x1 + bin_x, bin_x)
+            H, _, _ = np.histogram2d(x, z, bins=(ex, ez))
+            rho = H / (bin_x * bin_z * box[1])
+            mesh = ax.pcolormesh(ex, ez, rho.T, vmin=0.0, vmax=rho_max, cmap="viridis", rasterized=True)
+            ax.contour(0.5 * (ex[1:] + ex[:-1]), 0.5 * (ez[1:] + ez[:-1]), rho.T, levels=[level],
+                       colors="w", linewidths=0.8)
+            for xp, zp in ((-0.5 * L, zb - t), (uf - 0.5 * L, zt)):
+                ax.add_patch(plt.Rectangle((xp, zp), L, t, fill=False, ec="tab:red", lw=1.2))
+            ax.set_xlim(x0, x1)
+            ax.set_ylim(ez[0], ez[-1])
+            ax.set_aspect("equal")
+            ax.set_title(f"u = {uf:.3g} (u/h = {uf / h:.3f}), step {step}: {side}", fontsize=8)
+            ax.set_ylabel("$z$ [$r_c$]")
+    for ax in axes[-1]:
+        ax.set_xlabel(X_LABEL)
+    fig.colorbar(mesh, ax=axes, shrink=0.6, label=r"liquid number density [$r_c^{-3}$]")
+    fig.suptitle(_title(r) + f"; white: density {level:g} (the contact level); red: the pads", fontsize=9)
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+    return True
+
+
 def plot(path_or_result, outdir, snapshot_u=None):
     """Write the figures of a bridge run into ``outdir`` (created if needed).
 
@@ -290,7 +340,7 @@ def plot(path_or_result, outdir, snapshot_u=None):
     ``snapshot_u``: the displacements (r_c) to show in the snapshot figure (default: 0
     and the last u); each is matched to the nearest frame.  Returns the written
     PNG paths: ``<run>_force.png``, ``<run>_contact_lines.png`` and, when the run holds
-    frames, ``<run>_snapshot.png``.
+    frames, ``<run>_snapshot.png`` and ``<run>_density.png`` (x-z density maps).
     """
     r = path_or_result if isinstance(path_or_result, dict) else bridge.analyze(path_or_result)
     outdir = Path(outdir)
@@ -308,6 +358,12 @@ def plot(path_or_result, outdir, snapshot_u=None):
     p = outdir / f"{stem}_snapshot.png"
     try:
         if snapshot_figure(r, p, list(snapshot_u)):
+            written.append(p)
+        # density maps: at rest, the model's u2 (or half way) and the last u
+        u_last = float(r["u"][-1])
+        mid = r.get("u2_model") if r.get("u2_model") is not None and r["u2_model"] < u_last else 0.5 * u_last
+        p = outdir / f"{stem}_density.png"
+        if density_map_figure(r, p, sorted({float(u) for u in snapshot_u} | {float(mid)})):
             written.append(p)
     except output.OutputError as e:
         raise ValueError(str(e)) from None

@@ -99,7 +99,8 @@ def write_bridge_run(path, L=20.0, h=5.0, W=10.0, tb=65.0, tt=50.0, us=None, n=1
                 "L": L, "h": h, "width": W if pad == "strip" else None, "pad": pad,
                 "confinement": "topographic", "theta_bottom": tb, "theta_top": tt,
                 "theta_of": None, "surface_tension": gamma, "surface_tension_err": gamma_err,
-                "liquid_density": rho, "contact_level": rho / 2, "x_edges": edges.tolist(), "x_centre": 0.0})
+                "liquid_density": rho, "contact_level": rho / 2, "x_edges": edges.tolist(), "x_centre": 0.0,
+                "z_bottom": 0.0, "z_top": h})
         par.attrs["species_names"] = json.dumps(["fluid", "wall"])  # as dpdbridge writes it
         for name, vals in obs.items():
             if name in skip:
@@ -302,7 +303,7 @@ def test_compare_bad_input_is_one_line_and_exit_2(tmp_path, capsys):
 def test_figures_are_written(tmp_path, run_file, result):
     from analysis import bridge_figures
     paths = bridge_figures.plot(result, tmp_path, snapshot_u=[0.0, 3.0, 6.0])
-    assert len(paths) == 3
+    assert [p.name.rsplit("_", 1)[1] for p in paths] == ["force.png", "lines.png", "snapshot.png", "density.png"]
     for p in paths:
         assert p.exists() and p.stat().st_size > 10_000
 
