@@ -167,7 +167,7 @@ def force_figure(r, path):
     axw.set_xlim(0, xmax / h)
     axw.grid(alpha=0.3)
     axw.legend(loc="center left", bbox_to_anchor=(1.01, 0.5), fontsize=8)
-    _caption(fig, FORCE_ERRORS + ("\ncapillary, area held: the strip's exact statics with its cross-section kept at "
+    _caption(fig, FORCE_ERRORS + (". Capillary, area held: the strip's exact statics with its cross-section kept at "
                                   "L h (circular menisci, Gibbs' criterion at the pads' edges; analysis.capillary2d)"
                                   if cap and cap.get("F_grid") is not None else ""))
     fig.savefig(path, dpi=150)
@@ -209,9 +209,11 @@ def contact_line_figure(r, path):
     return fig
 
 
-def _frames_at(path, targets):
+def _frames_at(path, targets, skip_initial=False):
     """[(u_target, u_frame, step, positions [n, 3], species [n], names, box [3])] of the
-    frames nearest to each target u (through the steps of the u series); [] without frames."""
+    frames nearest to each target u (through the steps of the u series); [] without frames.
+    skip_initial: leave out the frame of step 0 (the liquid as built, not yet equilibrated)
+    where the run holds later ones."""
     with output.open_run(path) as h5:
         if "particles/all/position/value" not in h5 or "particles/all/position/step" not in h5:
             return []
@@ -226,7 +228,9 @@ def _frames_at(path, targets):
             else np.zeros(nf, int)
         if s_u.size > 1:
             j = np.where(np.abs(s_u[j - 1] - fsteps) <= np.abs(s_u[j] - fsteps), j - 1, j)
-        u_frame = u[j]
+        u_frame = u[j].astype(float)
+        if skip_initial and nf > 1:
+            u_frame[fsteps == 0] = np.inf
         spec_ds = h5.get("particles/all/species/value")
         raw = h5["parameters"].attrs.get("species_names", "[]")
         # dpdbridge stores the names as a JSON list
@@ -289,7 +293,7 @@ def density_map_figure(r, path, snapshot_u, bin_x=0.5, bin_z=0.25):
     density (the level the contact lines use): where the menisci bulge, and whether the
     liquid runs over a pad's edge onto its side face.  Returns False (nothing written)
     when the run holds no frames."""
-    frames = _frames_at(r["file"], snapshot_u)
+    frames = _frames_at(r["file"], snapshot_u, skip_initial=True)
     if not frames:
         return False
     plt = _pyplot()
