@@ -466,3 +466,15 @@ def test_a_run_on_the_capillary_curve_has_no_error_against_it(tmp_path):
     assert cap["chi2"][0] < 3 * cap["chi2"][1]
     text = bridge.format_summary(r)
     assert "capillary statics with the area held" in text and "measured against it" in text
+
+
+def test_overlay_draws_several_runs_with_the_references(tmp_path, run_file, capsys):
+    from analysis import overlay
+    other = tmp_path / "biased.h5"
+    write_bridge_run(other, bias=1.2, frames=False)
+    out = tmp_path / "overlay.png"
+    overlay.main([str(run_file), str(other), "--out", str(out), "--label", "unbiased", "biased"])
+    assert out.exists() and out.stat().st_size > 20_000
+    assert "wrote" in capsys.readouterr().out
+    with pytest.raises(SystemExit):
+        overlay.main([str(run_file), "--out", str(out), "--label", "a", "b"])
