@@ -513,6 +513,7 @@ class CapillaryReference:
         self.F = self.wet = self.lines = None
         self.u1 = self.u2 = self.rel = self.rel_err = self.F_at_umax = None
         self.plateau = self.plateau_err = self.plateau_ref = None
+        self.leave = self.chi2 = None
         self.area, self.L = s.L * s.h, s.L
         if not self.applicable or m.u.size == 0:
             return
@@ -554,7 +555,7 @@ class CapillaryReference:
         self.u1 = seen[0] if seen else None
         self.u2 = seen[1] if len(seen) > 1 else None
         self.F_at_umax = float(np.interp(s.u_max, self.grid, Fg)) if self.grid[-1] >= s.u_max else None
-        if m.umax_reached and self.F_at_umax:
+        if m.umax_reached and self.F_at_umax is not None and self.F_at_umax != 0:
             q, q_err = _ratio_at(u, m.Fg, m.Fg_err, self.F, s.u_max)
             self.rel = q - 1.0
             self.rel_err = math.hypot(q_err, q * s.gamma_err / s.gamma)
@@ -577,7 +578,8 @@ class CapillaryReference:
                 "wet_fraction_grid": ({p: _json_list(self.wet_grid[:, i] / self.L) for i, p in enumerate(PADS)}
                                       if grid else None),
                 "wet_fraction": None if self.wet is None else {p: _json_list(v / self.L) for p, v in self.wet.items()},
-                "u_leaves_edge": self.leave if self.F is not None else None,
+                "contact_lines": None if self.lines is None else {k: _json_list(v) for k, v in self.lines.items()},
+                "u_leaves_edge": self.leave,
                 "u1": _json_float(self.u1) if self.u1 is not None else None,
                 "u2": _json_float(self.u2) if self.u2 is not None else None,
                 "F_at_umax": _json_float(self.F_at_umax) if self.F_at_umax is not None else None,
@@ -586,7 +588,7 @@ class CapillaryReference:
                 "R3_mean": None if self.plateau is None else _json_float(self.plateau),
                 "R3_mean_err": None if self.plateau_err is None else _json_float(self.plateau_err),
                 "R3_mean_reference": None if self.plateau_ref is None else _json_float(self.plateau_ref),
-                "chi2": getattr(self, "chi2", None)}
+                "chi2": self.chi2}
 
 
 class Hysteresis:
