@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import brentq
 
-__all__ = ["StripState", "solve", "sweep", "area_at_rest"]
+__all__ = ["StripState", "solve", "sweep"]
 
 _EPS = 1e-12
 
@@ -163,6 +163,14 @@ def _arc_length(kappa, c):
     return 2.0 * np.arcsin(np.clip(0.5 * kappa * c, -1.0, 1.0)) / kappa
 
 
+def _part(kappa, u, h, m):
+    """A meniscus's share of the liquid's area beyond L h (m = (s, delta, phib, phit),
+    in the meniscus's own frame): less the triangle its receded line gave up, plus the one
+    its overflow took, plus the circular segment between the arc and its chord."""
+    sm, dm = m[0], m[1]
+    return -0.5 * h * sm + 0.5 * dm * (u - sm) + _segment(kappa, np.hypot(u - sm, h + dm))
+
+
 def _state(u, L, h, t, tb, tt, kappa, configs):
     """The state at curvature kappa for the menisci's configurations (left, right), area
     not imposed; None where either does not hold."""
@@ -172,15 +180,12 @@ def _state(u, L, h, t, tb, tt, kappa, configs):
         return None
     sL, dL, pbL, ptL = left
     sR, dR, pbR, ptR = right
-    # the liquid's outline (real frame, x from the bottom pad's centre): the left
-    # meniscus's chord from (sL - L/2, 0) to (u - L/2, h + dL); the right one, turned by
-    # 180 degrees about the top pad's front edge, from (L/2, -dR) to (u + L/2 - sR, h)
-    vx = np.array([sL - 0.5 * L, 0.5 * L, 0.5 * L, u + 0.5 * L - sR, u - 0.5 * L, u - 0.5 * L])
-    vz = np.array([0.0, 0.0, -dR, h, h, h + dL])
-    area = 0.5 * abs(np.dot(vx, np.roll(vz, -1)) - np.dot(vz, np.roll(vx, -1)))
+    # real frame, x from the bottom pad's centre: the left meniscus's chord runs from
+    # (sL - L/2, 0) to (u - L/2, h + dL); the right one, turned by 180 degrees about the
+    # top pad's front edge, from (L/2, -dR) to (u + L/2 - sR, h)
+    area = L * h + _part(kappa, u, h, left) + _part(kappa, u, h, right)
     cL = np.hypot(u - sL, h + dL)
     cR = np.hypot(u - sR, h + dR)
-    area += _segment(kappa, cL) + _segment(kappa, cR)
     # force on the top pad: each meniscus's tension where it meets the pad, and the
     # pressure on its wetted face and on the wetted part of its rear side face
     wet_top = L - sR
@@ -200,13 +205,6 @@ def _state(u, L, h, t, tb, tt, kappa, configs):
                       angles=ang, Fx=float(Fx), Fz=float(Fz), lines=lines,
                       wet=(float(L - sL), float(L - sR)), energy=float(energy),
                       configs=configs)
-
-
-def _part(kappa, u, h, m):
-    """A meniscus's share of the area beyond L h (m = (s, delta, phib, phit)): less the
-    receded triangle, plus the overflowed one, plus the circular segment."""
-    sm, dm = m[0], m[1]
-    return -0.5 * h * sm + 0.5 * dm * (u - sm) + _segment(kappa, np.hypot(u - sm, h + dm))
 
 
 def _solutions(u, L, h, t, tb, tt, area, n=1200):
@@ -251,9 +249,10 @@ def _solutions(u, L, h, t, tb, tt, area, n=1200):
                         k_in = mid
                     else:
                         k_out = mid
-                g_in, g_edge = f(ks[i] if fin[i] else ks[i + 1]), f(k_in)
-                if np.isfinite(g_edge) and g_in * g_edge <= 0:
-                    brackets.append(tuple(sorted((ks[i] if fin[i] else ks[i + 1], k_in))))
+                j = i if fin[i] else i + 1
+                g_edge = f(k_in)
+                if np.isfinite(g_edge) and g[j] * g_edge <= 0:
+                    brackets.append(tuple(sorted((ks[j], k_in))))
             for a, b in brackets:
                 try:
                     kk = brentq(f, a, b, xtol=1e-14)
@@ -291,15 +290,6 @@ def solve(u, L, h, theta_b, theta_t, area, t=1.0, prev=None):
                 + abs(s.kappa - prev.kappa) * h)
 
     return min(sols, key=dist)
-
-
-def area_at_rest(L, h, theta_b, theta_t, kappa=0.0, t=1.0):
-    """The cross-section area at u = 0 of the bridge whose lines sit at the pads' edges
-    and whose menisci have curvature kappa (0: straight, the analytic model's start,
-    area L h)."""
-    k = kappa if abs(kappa) > 1e-9 else 1e-9
-    s = _state(0.0, L, h, t, theta_b, theta_t, k, (("edge", "edge"), ("edge", "edge")))
-    return None if s is None else s.area
 
 
 def sweep(us, L, h, theta_b, theta_t, area, t=1.0):
