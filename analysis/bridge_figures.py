@@ -94,6 +94,38 @@ def _errorbars(ax, x, y, err, **kw):
     return [y - np.nan_to_num(err), y + np.nan_to_num(err)]
 
 
+def capillary_curve(ax, r, xmax):
+    """Draw a strip run's capillary reference with the area held (`r["capillary"]`) as
+    F/(gamma W) against u/h up to u = xmax; returns the values drawn, or None for a run
+    without it."""
+    cap = r.get("capillary")
+    if not cap or cap.get("F_grid") is None:
+        return None
+    cu, cf = _arr(cap["u_grid"]), _arr(cap["F_grid"])
+    ok = np.isfinite(cf) & (cu <= xmax)
+    ax.plot(cu[ok] / r["h"], cf[ok], color="tab:purple", lw=1.6, ls=(0, (5, 2)), label="capillary, area held")
+    return cf[ok]
+
+
+def _pads(r, geo, u):
+    """(x, z, length, thickness) of the bottom pad and of the top pad displaced by u, x
+    from the bottom pad's centre, z the lower corner."""
+    t = float(geo.get("wall_thickness", 1.0))
+    half = 0.5 * r["L"]
+    return ((-half, geo["z_bottom"] - t, r["L"], t), (u - half, geo["z_top"], r["L"], t))
+
+
+def _x_from_pad(xyz, r, box):
+    """x of positions from the bottom pad's centre, the periodic box wrapped around it."""
+    return np.mod(xyz[:, 0] - r["x_centre"] + 0.5 * box[0], box[0]) - 0.5 * box[0]
+
+
+def _geometry(r):
+    """The run's /parameters bridge record (analysis.bridge.read_bridge_parameters)."""
+    with output.open_run(r["file"]) as h5:
+        return bridge.read_bridge_parameters(h5, r["file"])
+
+
 def force_figure(r, path):
     """F/(gamma L) against u/h with error bars, the model's F1, F2, F3 over the whole
     range and the piecewise model; lower panel: wet fractions of both pads.  The y range
@@ -120,12 +152,9 @@ def force_figure(r, path):
         ax.plot(x / h, curves[-1], ls="-.", lw=1, color="tab:green", label="$F_3$ (sliding)")
     ax.plot(x / h, curves[1], color="k", lw=2, label="model")
     cap = r.get("capillary")
-    if cap and cap.get("F_over_gammaL") is not None:
-        cu, cf = _arr(cap["u_grid"]), _arr(cap["F_grid"])
-        ok = np.isfinite(cf) & (cu <= xmax)
-        ax.plot(cu[ok] / h, cf[ok], color="tab:purple", lw=1.6, ls=(0, (5, 2)),
-                label="capillary, area held")
-        curves.append(cf[ok])
+    cf = capillary_curve(ax, r, xmax)
+    if cf is not None:
+        curves.append(cf)
     data = []
     if r.get("F_conservative") is not None:
         scale = r["surface_tension"] * r["length_normal"]
@@ -154,7 +183,7 @@ def force_figure(r, path):
             _errorbars(axw, _arr(ret["u"]) / h, _arr(ret["wet_length"][p]) / r["L"],
                        _arr(ret["wet_length_err"][p]) / r["L"], ls=":", marker="D", ms=3, mfc="none", lw=0.8,
                        color=col, capsize=2, label=f"{p} pad, return")
-    if cap and cap.get("wet_fraction_grid") is not None:
+    if cf is not None:
         cu = _arr(cap["u_grid"])
         for p, col in (("bottom", "tab:brown"), ("top", "tab:olive")):
             wf = _arr(cap["wet_fraction_grid"][p])
@@ -169,7 +198,7 @@ def force_figure(r, path):
     axw.legend(loc="center left", bbox_to_anchor=(1.01, 0.5), fontsize=8)
     _caption(fig, FORCE_ERRORS + (". Capillary, area held: the strip's exact statics with its cross-section kept at "
                                   "L h (circular menisci, Gibbs' criterion at the pads' edges; analysis.capillary2d)"
-                                  if cap and cap.get("F_grid") is not None else ""))
+                                  if cf is not None else ""))
     fig.savefig(path, dpi=150)
     plt.close(fig)
     return fig
@@ -258,19 +287,16 @@ def snapshot_figure(r, path, snapshot_u):
     fig, axes = plt.subplots(len(frames), 1, figsize=(8.5, 2.4 * len(frames) + 0.6),
                              sharex=True, squeeze=False, constrained_layout=True)
     colours = plt.get_cmap("tab10")
-    with output.open_run(r["file"]) as h5:
-        geo = json.loads(h5["parameters"].attrs["bridge"])
-    # smooth walls have no particles to show: draw the pads' boxes (the wetted faces and
-    # one r_c behind them), the top one displaced by the frame's u (at its gap at u = 0)
+    geo = _geometry(r)
+    # smooth walls have no particles to show: draw the pads' boxes, the top one displaced
+    # by the frame's u (at its gap at u = 0)
     smooth = geo.get("walls_model") == "smooth"
     for ax, (t, uf, step, xyz, sp, names, box) in zip(axes[:, 0], frames):
         if smooth:
-            half = 0.5 * r["L"]
-            for x0, z0, label in ((-half, geo["z_bottom"] - 1.0, "pads (smooth walls)"),
-                                  (uf - half, geo["z_top"], None)):
-                ax.add_patch(plt.Rectangle((x0, z0), r["L"], 1.0, color="0.6", lw=0, label=label))
+            for (x0, z0, w, th), label in zip(_pads(r, geo, uf), ("pads (smooth walls)", None)):
+                ax.add_patch(plt.Rectangle((x0, z0), w, th, color="0.6", lw=0, label=label))
         sp = np.zeros(xyz.shape[0], int) if sp is None else np.asarray(sp, int)
-        x = np.mod(xyz[:, 0] - r["x_centre"] + 0.5 * box[0], box[0]) - 0.5 * box[0]
+        x = _x_from_pad(xyz, r, box)
         for s in np.unique(sp):
             sel = sp == s
             name = names[s] if 0 <= s < len(names) else f"species {s}"
@@ -297,8 +323,7 @@ def density_map_figure(r, path, snapshot_u, bin_x=0.5, bin_z=0.25):
     if not frames:
         return False
     plt = _pyplot()
-    with output.open_run(r["file"]) as h5:
-        geo = json.loads(h5["parameters"].attrs["bridge"])
+    geo = _geometry(r)
     L, h = r["L"], r["h"]
     t = float(geo.get("wall_thickness", 1.0))
     zb, zt = geo["z_bottom"], geo["z_top"]
@@ -310,7 +335,7 @@ def density_map_figure(r, path, snapshot_u, bin_x=0.5, bin_z=0.25):
     mesh = None
     for row, (_, uf, step, xyz, sp, names, box) in enumerate(frames):
         fluid = np.ones(xyz.shape[0], bool) if sp is None else np.asarray(sp, int) == 0
-        x = np.mod(xyz[fluid, 0] - r["x_centre"] + 0.5 * box[0], box[0]) - 0.5 * box[0]
+        x = _x_from_pad(xyz[fluid], r, box)
         z = xyz[fluid, 2]
         for col, (x0, x1, side) in enumerate(((-0.5 * L - 5.0, -0.5 * L + uf + 7.0, "rear (left) meniscus"),
                                               (0.5 * L - 5.0, 0.5 * L + uf + 7.0, "front (right) meniscus"))):
@@ -321,8 +346,8 @@ def density_map_figure(r, path, snapshot_u, bin_x=0.5, bin_z=0.25):
             mesh = ax.pcolormesh(ex, ez, rho.T, vmin=0.0, vmax=rho_max, cmap="viridis", rasterized=True)
             ax.contour(0.5 * (ex[1:] + ex[:-1]), 0.5 * (ez[1:] + ez[:-1]), rho.T, levels=[level],
                        colors="w", linewidths=0.8)
-            for xp, zp in ((-0.5 * L, zb - t), (uf - 0.5 * L, zt)):
-                ax.add_patch(plt.Rectangle((xp, zp), L, t, fill=False, ec="tab:red", lw=1.2))
+            for px, pz, w, th in _pads(r, geo, uf):
+                ax.add_patch(plt.Rectangle((px, pz), w, th, fill=False, ec="tab:red", lw=1.2))
             ax.set_xlim(x0, x1)
             ax.set_ylim(ez[0], ez[-1])
             ax.set_aspect("equal")

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from . import bridge, model
-from .bridge_figures import _pyplot
+from .bridge_figures import _pyplot, capillary_curve
 
 
 def figure(results, labels, out):
@@ -27,11 +27,7 @@ def figure(results, labels, out):
     x = np.linspace(0.0, xmax, 400)
     fig, ax = plt.subplots(figsize=(8.5, 5.0), constrained_layout=True)
     ax.plot(x / h, model.force(x, h, tb, tt), color="k", lw=2, label="model")
-    cap = r0.get("capillary")
-    if cap and cap.get("F_grid") is not None:
-        cu, cf = np.array(cap["u_grid"], float), np.array(cap["F_grid"], float)
-        ok = np.isfinite(cf) & (cu <= xmax)
-        ax.plot(cu[ok] / h, cf[ok], color="tab:purple", lw=1.6, ls=(0, (5, 2)), label="capillary, area held")
+    capillary_curve(ax, r0, xmax)
     for i, (r, lab) in enumerate(zip(results, labels)):
         u = np.array(r["u"], float)
         F = np.array([np.nan if v is None else v for v in r["F_over_gammaL"]], float)
