@@ -36,6 +36,10 @@ def paper_error(theta, ar):
     return None
 
 
+# the capillary reference's entries a Table I row keeps (not its per-u curves)
+CAPILLARY_KEYS = ("F_at_umax", "rel_err_at_umax", "rel_err_at_umax_err", "pads_filled_at_rest")
+
+
 def table_row(result: dict) -> dict:
     """The Table I entries of one :func:`analysis.bridge.analyze` result."""
     r = result
@@ -53,7 +57,8 @@ def table_row(result: dict) -> dict:
         "R3_plateau_n": r["R3_plateau_n"], "R3_plateau_n_beyond_u_max": r["R3_plateau_n_beyond_u_max"],
         "n_u": len(r["u"]), "n_beyond_u_max": sum(r["beyond_u_max"]),
         "paper_SE_error_percent": paper_error(f"{r['theta_bottom']:g}-{r['theta_top']:g}", r["h"] / r["L"]),
-        "capillary": r.get("capillary"), "F_model_at_umax": r.get("F_model_at_umax"),
+        "capillary": ({k: r["capillary"][k] for k in CAPILLARY_KEYS} if r.get("capillary") else None),
+        "F_model_at_umax": r.get("F_model_at_umax"),
     }
 
 
