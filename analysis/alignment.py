@@ -19,9 +19,16 @@ on it F(t) and the contact lines of each sample.  This module gives
 * the oscillation after the pad first crosses u = 0: u = A exp(-t/tau) cos(2 pi t / T +
   phi) + c fitted, ``period`` T against ``period_model`` = 2 pi sqrt(M / k1), k1 = 2
   gamma W / h (the elastic stiffness at u = 0);
+* each half-swing between successive crossings of u = 0 (``swings``: its start, length
+  and largest |u|), and ``period_small``: twice the mean half-swing among those that stay
+  below u1 (the elastic regime, where 2 pi sqrt(M / k1) applies);
 * the damped ODE M u'' = F(u) - c u' from the release, with F(u) from the analytic model
-  (``ode_model``) and, given a quasi-static sweep of the same bridge, from its measured
-  F(u) (``ode_measured``): the drag c fitted to the trajectory, with its error.
+  (``ode_model``), for strip pads under topographic confinement from the strip's exact
+  capillary statics with the liquid's area held (``ode_capillary``, `analysis.capillary2d`),
+  and, given a quasi-static sweep of the same bridge, from its measured F(u)
+  (``ode_measured``): the drag c fitted to the trajectory, with its error, and the ODE's
+  own half-swings.  F(-u) = -F(u) (the bridge's mirror image) and the quasi-static F(u) is
+  taken as reversible: on hysteresis-free faces a line that slid back is where it was.
 
 Times in tau (the DPD unit), lengths in r_c, forces in kT/r_c.
 """
@@ -34,7 +41,7 @@ from scipy.optimize import curve_fit, least_squares
 
 from dpdbridge import output, scene as scenes
 
-from . import bridge as bridge_analysis, model
+from . import bridge as bridge_analysis, capillary2d, model
 from .blocking import block_average
 from .plotting import pyplot
 
@@ -101,6 +108,57 @@ def fit_constant_force(t, u, sel):
     inflate = max(1.0, b.err / naive) if naive > 0 else 1.0
     cov = np.linalg.inv(X.T @ X) * res.var(ddof=3) * inflate ** 2
     return float(coef[2]), float(math.sqrt(cov[2, 2])), float(coef[1]), float(coef[0])
+
+
+def swings(t, u):
+    """The half-swings between successive crossings of u = 0 (linearly interpolated):
+    [(t_start, half_period, amplitude)], amplitude the largest |u| between the crossings."""
+    s = np.sign(u)
+    k = np.flatnonzero((s[:-1] != s[1:]) & (s[:-1] != 0))
+    tc = t[k] - u[k] * (t[k + 1] - t[k]) / (u[k + 1] - u[k])
+    out = []
+    for a, b, ka, kb in zip(tc[:-1], tc[1:], k[:-1], k[1:]):
+        out.append((float(a), float(b - a), float(np.max(np.abs(u[ka:kb + 2])))))
+    return out
+
+
+def small_period(sw, u_limit):
+    """(T, T_err, n): twice the mean half-swing among those whose amplitude stays below
+    u_limit, its error from their scatter (or nans when fewer than two)."""
+    half = np.array([d for _, d, amp in sw if amp < u_limit])
+    if half.size < 2:
+        return float("nan"), float("nan"), int(half.size)
+    return float(2 * half.mean()), float(2 * half.std(ddof=1) / math.sqrt(half.size)), int(half.size)
+
+
+def capillary_force(bridge, gamma, W, u_extent):
+    """F(u) of the strip's exact capillary statics (area L h held, `analysis.capillary2d`)
+    for |u| <= u_extent, as a function odd in u; None for square pads or chemical
+    confinement, which it does not model."""
+    if bridge["pad"] != "strip" or bridge.get("confinement", "topographic") != "topographic":
+        return None
+    L, h = float(bridge["L"]), float(bridge["h"])
+    tb, tt = math.radians(bridge["theta_bottom"]), math.radians(bridge["theta_top"])
+    grid = np.arange(0.0, u_extent + h / 8 + 1e-9, h / 8)
+    states = capillary2d.sweep(grid, L, h, tb, tt, L * h, float(bridge.get("wall_thickness", 1.0)))
+    ok = [i for i, st in enumerate(states) if st is not None]
+    if len(ok) < 2:
+        return None
+    g = grid[ok]
+    F = gamma * W * np.array([states[i].Fx for i in ok])
+
+    def force(x):
+        return math.copysign(float(np.interp(abs(x), g, F)), x)
+    force.grid_end = float(g[-1])
+    return force
+
+
+def _ode_result(t, u, v0, mass, force, u1):
+    c, c_err, u_ode = fit_drag(t, u, v0, mass, force)
+    sw = swings(t, u_ode)
+    T, T_err, n = small_period(sw, u1)
+    return {"drag": c, "drag_err": c_err, "u": [float(x) for x in u_ode],
+            "swings": [list(x) for x in sw], "period_small": T}
 
 
 def _damped(t, A, tau, T, phi, c):
@@ -173,7 +231,11 @@ def analyze(path, discard=0, quasi_static=None):
     def model_force(x):
         return gamma * W * float(model.force(abs(x), h, tb, tt)) * math.copysign(1.0, x)
 
-    c_m, c_m_err, u_ode = fit_drag(t, u, float(v[0]), mass, model_force)
+    u1_model = float(model.u1(h, tb, tt))
+    sw = swings(t, u)
+    T_small, T_small_err, n_small = small_period(sw, u1_model)
+    ode_model = _ode_result(t, u, float(v[0]), mass, model_force, u1_model)
+    cap = capillary_force(bridge, gamma, W, float(np.max(np.abs(u))))
     res = {"file": str(path), "mass": mass, "L": L, "h": h, "width": W, "theta_bottom": bridge["theta_bottom"],
            "theta_top": bridge["theta_top"], "surface_tension": gamma, "u0": u0,
            "t": [float(x) for x in t], "u": [float(x) for x in u], "v": [float(x) for x in v],
@@ -185,9 +247,29 @@ def analyze(path, discard=0, quasi_static=None):
            "constant_force_duration": float(t[end3 - 1]) if end3 > 0 else 0.0,
            "acceleration": a, "acceleration_err": a_err, "acceleration_model": F3 / mass,
            "F3": F3, "k1": k1, "period": T, "period_err": T_err, "period_model": period_model,
+           "swings": [list(x) for x in sw], "period_small": T_small, "period_small_err": T_small_err,
+           "period_small_swings": n_small,
            "decay_time": tau, "decay_time_err": tau_err, "first_crossing": t_cross,
-           "u1_model": float(model.u1(h, tb, tt)), "u2_model": float(model.u2(h, tb, tt)),
-           "ode_model": {"drag": c_m, "drag_err": c_m_err, "u": [float(x) for x in u_ode]}}
+           "u1_model": u1_model, "u2_model": float(model.u2(h, tb, tt)),
+           "ode_model": ode_model, "acceleration_capillary": None}
+    # the part before the lines first re-pin (measured R2 or R3 from the release): on strips
+    # the capillary statics keeps one line pinned, and its force is nearly constant there
+    first_r1 = np.flatnonzero(measured == "R1")
+    end_dep = first_r1[0] if first_r1.size else t.size
+    a_d, a_d_err, _, _ = fit_constant_force(t, u, np.arange(t.size) < end_dep)
+    res.update({"depinned_duration": float(t[end_dep - 1]) if end_dep > 0 else 0.0,
+                "acceleration_depinned": a_d, "acceleration_depinned_err": a_d_err,
+                "acceleration_depinned_model": (float(np.mean([model_force(x) for x in u[:end_dep]]) / mass)
+                                                if end_dep >= 8 else None),
+                "acceleration_depinned_capillary": None})
+    if cap is not None:
+        if end_dep >= 8:
+            res["acceleration_depinned_capillary"] = float(np.mean([cap(x) for x in u[:end_dep]]) / mass)
+        res["ode_capillary"] = _ode_result(t, u, float(v[0]), mass, cap, u1_model)
+        # the capillary statics' force over the constant-force part's u, over M
+        if end3 >= 8:
+            res["acceleration_capillary"] = float(np.mean([cap(x) for x in u[:end3]]) / mass)
+        res["capillary_force_u0"] = cap(u0)
     if quasi_static is not None:
         qs = bridge_analysis.analyze(quasi_static)
         qu, qf = np.array(qs["u"]), np.array(qs["F"], dtype=float)
@@ -195,10 +277,13 @@ def analyze(path, discard=0, quasi_static=None):
         def measured_force(x):
             return math.copysign(float(np.interp(abs(x), qu, qf)), x)
 
-        c_q, c_q_err, u_q = fit_drag(t, u, float(v[0]), mass, measured_force)
-        res["ode_measured"] = {"drag": c_q, "drag_err": c_q_err, "u": [float(x) for x in u_q],
-                               "sweep": str(quasi_static)}
+        res["ode_measured"] = _ode_result(t, u, float(v[0]), mass, measured_force, u1_model)
+        res["ode_measured"]["sweep"] = str(quasi_static)
     return res
+
+
+def _g(x):
+    return "n/a" if x is None else f"{x:.4g}"
 
 
 def format_summary(r):
@@ -211,11 +296,20 @@ def format_summary(r):
              f"oscillation: period {r['period']:.4g} +- {r['period_err']:.2g} tau (first crossing of u = 0 at "
              f"t = {r['first_crossing']:.4g}), model 2 pi sqrt(M/k1) = {r['period_model']:.4g}; decay time "
              f"{r['decay_time']:.4g} +- {r['decay_time_err']:.2g}",
-             f"ODE M u'' = F_model(u) - c u': fitted drag c = {r['ode_model']['drag']:.4g} +- "
-             f"{r['ode_model']['drag_err']:.2g}"]
-    if "ode_measured" in r:
-        lines.append(f"ODE with the measured quasi-static F(u): c = {r['ode_measured']['drag']:.4g} +- "
-                     f"{r['ode_measured']['drag_err']:.2g}")
+             f"period of the half-swings below u1: {r['period_small']:.4g} +- {r['period_small_err']:.2g} tau "
+             f"({r['period_small_swings']} half-swings)",
+             f"before the lines first re-pin: {r['depinned_duration']:.4g} tau, acceleration "
+             f"{r['acceleration_depinned']:.4g} +- {r['acceleration_depinned_err']:.2g}; the model's mean F(u)/M "
+             f"{_g(r['acceleration_depinned_model'])}, the capillary statics' {_g(r['acceleration_depinned_capillary'])}"]
+    for key, name in (("ode_model", "the model's F(u)"), ("ode_capillary", "the capillary statics' F(u)"),
+                      ("ode_measured", "the measured quasi-static F(u)")):
+        if key in r:
+            o = r[key]
+            amps = ", ".join(f"{a:.3g}" for _, _, a in o["swings"][:4])
+            lines.append(f"ODE M u'' = F(u) - c u' with {name}: c = {o['drag']:.4g} +- {o['drag_err']:.2g}; "
+                         f"half-swing amplitudes {amps or 'none'}; period below u1 {o['period_small']:.4g}")
+    amps = ", ".join(f"{a:.3g}" for _, _, a in r["swings"][:4])
+    lines.append(f"the run's half-swing amplitudes: {amps or 'none'}")
     return "\n".join(lines)
 
 
@@ -238,6 +332,9 @@ def figure(r, path):
     ax.plot(t, u, color="k", lw=1.5, label="simulation")
     ax.plot(t, r["ode_model"]["u"], ls="--", color="tab:red",
             label=f"ODE, model F(u), c = {r['ode_model']['drag']:.3g}")
+    if "ode_capillary" in r:
+        ax.plot(t, r["ode_capillary"]["u"], ls="-.", color="tab:green",
+                label=f"ODE, capillary statics F(u) (area held), c = {r['ode_capillary']['drag']:.3g}")
     if "ode_measured" in r:
         ax.plot(t, r["ode_measured"]["u"], ls=":", color="tab:purple",
                 label=f"ODE, measured quasi-static F(u), c = {r['ode_measured']['drag']:.3g}")

@@ -170,7 +170,7 @@ SCHEMA = {
                      positive=True),
         "dt": Key("float", 0.01, "time step", positive=True),
         "seed": Key("int", 1, "random seed (initial state and thermostat)", low=0),
-        "threads": Key("int", 0, "numba threads; 0: all cores", low=0),
+        "threads": Key("int", 0, "numba threads; 0: a share of the cores, all of them unless other dpdbridge runs are on the machine", low=0),
         "integrator": Key("str", "shardlow", "'shardlow': velocity Verlet + exact pairwise thermostat sweep; "
                           "'mvv': Groot-Warren modified velocity Verlet (as LAMMPS fix mvv/dpd)",
                           choices=("shardlow", "mvv")),

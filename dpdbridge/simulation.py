@@ -14,6 +14,7 @@ from numba import njit
 
 from . import build, derived as derivation, geometry, output, scene as scenes, shear
 from .errors import RunError
+from .cores import CoreShare
 from .forcefield import Fluid, ForceField, State
 from .integrators import make_integrator
 from .neighbours import NeighbourList
@@ -369,7 +370,20 @@ def run(scene, path, total_steps=None, resume=False, log=None, on_step=None, sto
     """
     log = log or (lambda m: None)
     stop = stop or _never
-    threads = set_threads(scene["run"]["threads"])
+    share = CoreShare(scene["run"]["threads"])
+    try:
+        return _run(scene, path, total_steps, resume, log, on_step, stop, share)
+    finally:
+        share.close()
+
+
+def _sharing(share):
+    if share.requested > 0 or share.others == 0:
+        return ""
+    return f" (a share of {share.cores} cores with {share.others} other dpdbridge run(s))"
+
+
+def _run(scene, path, total_steps, resume, log, on_step, stop, share):
     if resume:
         with output.open_run(path) as h5:
             step, pos, vel, force, species, tag, ref = output.read_last_frame(h5)
@@ -403,7 +417,7 @@ def run(scene, path, total_steps=None, resume=False, log=None, on_step=None, sto
         out.checkpoint(sim.state, sim.neighbours.ref)
     st = sim.state
     log(f"{st.n} particles, box {' x '.join(f'{x:g}' for x in sim.box)}, dt {scene['run']['dt']:g}, "
-        f"{threads} thread(s); effects:")
+        f"{share.threads} thread(s){_sharing(share)}; effects:")
     for e in sim.effects():
         log(f"  - {e}")
     every_ckpt = scene["output"]["checkpoint"]
@@ -427,6 +441,8 @@ def run(scene, path, total_steps=None, resume=False, log=None, on_step=None, sto
                 out.frame(st)
             if on_step is not None:
                 on_step(st.step, total_steps)
+            if share.poll() is not None:
+                log(f"step {st.step}: now {share.threads} thread(s){_sharing(share)}")
             if stopped:
                 log(f"protocol stopped at step {st.step}, {sim.stages.stop_reason}")
                 break

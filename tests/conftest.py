@@ -29,3 +29,10 @@ def small_sim():
 def random_pairs_state(n, box, seed):
     rng = np.random.default_rng(seed)
     return rng.random((n, 3)) * box, rng.normal(size=(n, 3))
+
+
+@pytest.fixture(autouse=True)
+def _own_jobs_folder(tmp_path_factory, monkeypatch):
+    """Each test's runs share cores only among themselves: the machine's other dpdbridge
+    runs (a user's, a parallel test session's) must not change a test's thread count."""
+    monkeypatch.setenv("DPDBRIDGE_JOBS_DIR", str(tmp_path_factory.mktemp("jobs")))

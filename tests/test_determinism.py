@@ -92,6 +92,33 @@ def test_resume_gives_the_straight_run_bit_for_bit(tmp_path, integrator, monkeyp
             assert np.array_equal(s1, s2) and np.array_equal(v1, v2)
 
 
+@pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="needs 2 threads")
+def test_a_run_whose_share_of_the_cores_changes_every_step_is_the_straight_run(tmp_path, monkeypatch):
+    """A run gives cores up and takes them back as other runs start and end (dpdbridge.cores);
+    that must change nothing it computes."""
+    monkeypatch.setattr(simulation, "REORDER_EVERY", 40)
+    scene = _write_scene(tmp_path, "shardlow")
+    straight, shared = tmp_path / "straight.h5", tmp_path / "shared.h5"
+    assert cli.main(["run", str(scene), "-o", str(straight), "--threads", "1", "--quiet"]) == 0
+    changes = []
+
+    class Flipping(simulation.CoreShare):
+        def poll(self):
+            n = 3 - self.threads
+            numba.set_num_threads(n)
+            self.threads = n
+            changes.append(n)
+            return n
+
+    monkeypatch.setattr(simulation, "CoreShare", Flipping)
+    assert cli.main(["run", str(scene), "-o", str(shared), "--quiet"]) == 0
+    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    assert changes.count(1) > 100 and changes.count(2) > 100
+    a, b = final_state(straight), final_state(shared)
+    for x, y in zip(a, b):
+        assert np.array_equal(x, y)
+
+
 def test_resume_with_a_different_scene_is_refused(tmp_path, capsys):
     scene = _write_scene(tmp_path, "shardlow")
     part = tmp_path / "part.h5"

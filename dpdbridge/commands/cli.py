@@ -59,7 +59,7 @@ def _run_parsers(sub):
     r.add_argument("scene", nargs="?", help="scene file (TOML)")
     r.add_argument("-o", "--output", help="output file (default: SCENE.h5 in the current folder)")
     r.add_argument("--steps", type=int, help="total number of steps (run.steps)")
-    r.add_argument("--threads", type=int, help="numba threads (run.threads; 0: all cores)")
+    r.add_argument("--threads", type=int, help="numba threads (run.threads; 0, the default: a share of the cores, counting the other dpdbridge runs on the machine)")
     r.add_argument("--seed", type=int, help="random seed (run.seed)")
     r.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scene key, e.g. run.dt=0.005")
     r.add_argument("--resume", metavar="RUN.h5", help="continue this run up to --steps")
