@@ -36,7 +36,7 @@ Times in tau (the DPD unit), lengths in r_c, forces in kT/r_c.
 import math
 
 import numpy as np
-from scipy.integrate import solve_ivp
+from numba import njit
 from scipy.optimize import curve_fit, least_squares
 
 from dpdbridge import output, scene as scenes
@@ -148,7 +148,7 @@ def capillary_force(bridge, gamma, W, u_extent):
     F = gamma * W * np.array([states[i].Fx for i in ok])
 
     def force(x):
-        return math.copysign(float(np.interp(abs(x), g, F)), x)
+        return float(np.interp(abs(x), g, F)) * math.copysign(1.0, x)
     force.grid_end = float(g[-1])
     return force
 
@@ -180,17 +180,61 @@ def fit_oscillation(t, u, t0, period_guess):
     return float(abs(p[2])), float(err[2]), float(abs(p[1])), float(err[1])
 
 
-def ode_trajectory(t, u0, v0, mass, force, c):
-    """u(t) of M u'' = force(u) - c u' from (u0, v0) at t[0]."""
-    sol = solve_ivp(lambda s, y: [y[1], (force(y[0]) - c * y[1]) / mass], (t[0], t[-1]), [u0, v0], t_eval=t,
-                    rtol=1e-8, atol=1e-10, max_step=max((t[-1] - t[0]) / 500, 1e-3))
-    return sol.y[0] if sol.success and sol.y.shape[1] == t.size else np.full(t.size, np.nan)
+@njit(cache=True)
+def _integrate(grid0, dgrid, table, t, u0, v0, mass, c, substeps):
+    """Velocity Verlet for M u'' = F(u) - c u' (F linear between table points on a uniform
+    grid, held at its ends beyond; the drag's half kick implicit in the new velocity, so
+    the scheme stays second order), substeps per sample interval; u at the times t."""
+    n = t.size
+    out = np.empty(n)
+    u, v = u0, v0
+    out[0] = u
+
+    def force(x):
+        s = (x - grid0) / dgrid
+        if s <= 0.0:
+            return table[0]
+        m = table.size - 1
+        if s >= m:
+            return table[m]
+        k = int(s)
+        w = s - k
+        return table[k] * (1.0 - w) + table[k + 1] * w
+
+    a = (force(u) - c * v) / mass
+    for i in range(1, n):
+        dt = (t[i] - t[i - 1]) / substeps
+        for _ in range(substeps):
+            vh = v + 0.5 * dt * a
+            u += dt * vh
+            f = force(u)
+            v = (vh + 0.5 * dt * f / mass) / (1.0 + 0.5 * dt * c / mass)  # the drag at the new v
+            a = (f - c * v) / mass
+        out[i] = u
+    return out
+
+
+def _tabulate(force, extent, points=4001):
+    grid = np.linspace(-extent, extent, points)
+    return grid, np.array([force(x) for x in grid])
+
+
+def ode_trajectory(t, u0, v0, mass, force, c, table=None):
+    """u(t) of M u'' = force(u) - c u' from (u0, v0) at t[0]: velocity Verlet with 8 steps
+    per sample interval, force tabulated at 4,001 points over |u| <= 1.5 |u0| + 1 (table:
+    that tabulation, made once by the caller)."""
+    grid, values = table if table is not None else _tabulate(force, 1.5 * abs(u0) + 1.0)
+    t = np.ascontiguousarray(t, dtype=np.float64)
+    return _integrate(float(grid[0]), float(grid[1] - grid[0]), values, t, float(u0), float(v0), float(mass),
+                      float(c), 8)
 
 
 def fit_drag(t, u, v0, mass, force):
     """(c, c_err, u_ode) of the drag c that makes the ODE's u(t) closest to the run's."""
+    table = _tabulate(force, 1.5 * abs(u[0]) + 1.0)
+
     def resid(p):
-        return ode_trajectory(t, u[0], v0, mass, force, p[0]) - u
+        return ode_trajectory(t, u[0], v0, mass, force, p[0], table) - u
     r = least_squares(resid, x0=[mass / max(t[-1], 1.0)], bounds=([0.0], [np.inf]))
     dof = max(t.size - 1, 1)
     s2 = float(np.sum(r.fun ** 2) / dof)
@@ -199,7 +243,7 @@ def fit_drag(t, u, v0, mass, force):
         err = float(math.sqrt(np.linalg.inv(J.T @ J)[0, 0] * s2))
     except np.linalg.LinAlgError:
         err = float("nan")
-    return float(r.x[0]), err, ode_trajectory(t, u[0], v0, mass, force, r.x[0])
+    return float(r.x[0]), err, ode_trajectory(t, u[0], v0, mass, force, r.x[0], table)
 
 
 def analyze(path, discard=0, quasi_static=None):
@@ -275,7 +319,7 @@ def analyze(path, discard=0, quasi_static=None):
         qu, qf = np.array(qs["u"]), np.array(qs["F"], dtype=float)
 
         def measured_force(x):
-            return math.copysign(float(np.interp(abs(x), qu, qf)), x)
+            return float(np.interp(abs(x), qu, qf)) * math.copysign(1.0, x)
 
         res["ode_measured"] = _ode_result(t, u, float(v[0]), mass, measured_force, u1_model)
         res["ode_measured"]["sweep"] = str(quasi_static)

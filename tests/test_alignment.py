@@ -96,3 +96,38 @@ def test_the_alignment_of_a_synthetic_trajectory():
     assert T == pytest.approx(T_true, rel=1e-3) and tau == pytest.approx(tau_true, rel=1e-2)
     wet = np.stack([np.where(t < t1, 9.0, 12.0), np.where(t < 0.5 * t1, 8.0, 12.0)], axis=1)
     assert alignment.first_order(alignment.regimes_measured(wet)) == ["R3", "R2", "R1"]
+
+
+def test_the_ode_integrator_meets_the_damped_oscillator_and_the_drag_fit_finds_its_drag():
+    """M u'' = -k u - c u': the closed form, to 1e-4 of the amplitude; and fit_drag, started
+    from its usual guess, recovers c (an earlier fit stayed at its starting value)."""
+    M, k, c = 100.0, 4.0, 3.0
+    t = np.arange(0.0, 120.0, 0.1)
+    u = alignment.ode_trajectory(t, 2.0, 0.0, M, lambda x: -k * x, c)
+    g = c / (2 * M)
+    w = math.sqrt(k / M - g ** 2)
+    exact = 2.0 * np.exp(-g * t) * (np.cos(w * t) + g / w * np.sin(w * t))
+    assert np.max(np.abs(u - exact)) < 2e-4
+    c_fit, c_err, _ = alignment.fit_drag(t, exact, 0.0, M, lambda x: -k * x)
+    assert c_fit == pytest.approx(c, rel=1e-3) and c_err < 1e-2
+
+
+def test_half_swings_and_the_small_amplitude_period():
+    t = np.arange(0.0, 100.0, 0.01)
+    u = 3.0 * np.exp(-t / 40.0) * np.cos(2 * np.pi * t / 10.0)
+    sw = alignment.swings(t, u)
+    assert len(sw) == 19
+    assert all(d == pytest.approx(5.0, abs=0.05) for _, d, _ in sw)
+    assert [a for _, _, a in sw] == sorted((a for _, _, a in sw), reverse=True)
+    T, T_err, n = alignment.small_period(sw, 1.0)
+    assert T == pytest.approx(10.0, abs=0.1) and n == sum(a < 1.0 for _, _, a in sw) >= 2
+
+
+def test_the_capillary_force_of_a_strip_restores_and_is_odd():
+    bridge = {"pad": "strip", "confinement": "topographic", "L": 24.0, "h": 4.0, "theta_bottom": 65.0,
+              "theta_top": 50.0, "wall_thickness": 1.0}
+    F = alignment.capillary_force(bridge, 7.5, 4.0, 3.0)
+    assert F(1.0) < 0 < F(-1.0) and F(1.0) == pytest.approx(-F(-1.0))
+    # small u: the elastic slope 2 gamma W / h of the model's first regime
+    assert F(0.5) / 0.5 == pytest.approx(-2 * 7.5 * 4.0 / 4.0, rel=0.02)
+    assert alignment.capillary_force(dict(bridge, confinement="chemical"), 7.5, 4.0, 3.0) is None
