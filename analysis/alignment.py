@@ -6,8 +6,8 @@ release on (t = 0) it stores the pad's x offset u(t), its velocity v(t), the flu
 on it F(t) and the contact lines of each sample.  This module gives
 
 * the regime at each time, measured from the contact lines (a pad's line is depinned
-  when its wet length, a running median over SMOOTH samples, is shorter than the longest it
-  reaches in the run, when both its lines sit at the pad's edges, by more than DEPINNED
+  when its wet length, a running median over SMOOTH samples, is shorter than the pad's
+  length L (both its lines at the pad's edges) by more than DEPINNED
   r_c: R1 neither pad, R2 one, R3 both), and the model's from |u| against u1 = h cot theta_max, u2 = h cot
   theta_min; ``regime_order``: the measured regimes in the order they first appear (the
   model's reverse of a quasi-static shear: R3, R2, R1);
@@ -81,10 +81,13 @@ def read(path):
     return data, bridge, float(bridge["pad_mass"])
 
 
-def regimes_measured(wet):
-    """R1/R2/R3 per sample from the wet lengths [n, 2] (bottom, top)."""
+def regimes_measured(wet, full=None):
+    """R1/R2/R3 per sample from the wet lengths [n, 2] (bottom, top): a pad's line is
+    depinned where its wet length is below `full` (the pad's length; by default the
+    longest each pad reaches in the series) by more than DEPINNED."""
     w = _running_median(wet, SMOOTH)
-    depinned = (w < w.max(axis=0) - DEPINNED).sum(axis=1)
+    ref = w.max(axis=0) if full is None else full
+    depinned = (w < ref - DEPINNED).sum(axis=1)
     return np.array(["R1", "R2", "R3"])[depinned]
 
 
@@ -153,12 +156,27 @@ def capillary_force(bridge, gamma, W, u_extent):
     return force
 
 
-def _ode_result(t, u, v0, mass, force, u1):
+def drag_from_force(F, u, v, force):
+    """(c, c_err): the drag read off the fluid's force itself, F - force(u) = -c v, by least
+    squares (c = -<(F - force(u)) v> / <v^2>), its error from the blocked mean of the
+    products (correlated samples)."""
+    dF = F - np.array([force(x) for x in u])
+    v2 = float(np.mean(v * v))
+    if v2 <= 0:
+        return float("nan"), float("nan")
+    b = block_average(dF * v)
+    return float(-b.mean / v2), float(b.err / v2)
+
+
+def _ode_result(t, u, v0, mass, force, u1, F=None, v=None):
     c, c_err, u_ode = fit_drag(t, u, v0, mass, force)
     sw = swings(t, u_ode)
+    c_f, c_f_err = drag_from_force(F, u, v, force) if F is not None else (float("nan"),) * 2
     T, T_err, n = small_period(sw, u1)
     return {"drag": c, "drag_err": c_err, "u": [float(x) for x in u_ode],
-            "swings": [list(x) for x in sw], "period_small": T}
+            "rms": float(np.sqrt(np.mean((u_ode - u) ** 2))),
+            "swings": [list(x) for x in sw], "period_small": T,
+            "drag_from_force": c_f, "drag_from_force_err": c_f_err}
 
 
 def _damped(t, A, tau, T, phi, c):
@@ -259,7 +277,9 @@ def analyze(path, discard=0, quasi_static=None):
     v = data["pad_velocity"][:, 0]
     F = data["force_top"][:, 0]
     u0 = float(u[0])
-    measured = regimes_measured(data["wet_length"])
+    # against L, not the longest reached: a pad that is never fully wetted (hysteresis on
+    # particle walls) is not pinned
+    measured = regimes_measured(data["wet_length"], L)
     modelled = np.atleast_1d(model.regime(u, h, tb, tt))
     F3 = -gamma * W * (math.cos(tb) + math.cos(tt)) * math.copysign(1.0, u0)
     # the constant-force part: the samples before the first not-R3 one (both lines sliding)
@@ -278,7 +298,7 @@ def analyze(path, discard=0, quasi_static=None):
     u1_model = float(model.u1(h, tb, tt))
     sw = swings(t, u)
     T_small, T_small_err, n_small = small_period(sw, u1_model)
-    ode_model = _ode_result(t, u, float(v[0]), mass, model_force, u1_model)
+    ode_model = _ode_result(t, u, float(v[0]), mass, model_force, u1_model, F, v)
     cap = capillary_force(bridge, gamma, W, float(np.max(np.abs(u))))
     res = {"file": str(path), "mass": mass, "L": L, "h": h, "width": W, "theta_bottom": bridge["theta_bottom"],
            "theta_top": bridge["theta_top"], "surface_tension": gamma, "u0": u0,
@@ -305,11 +325,17 @@ def analyze(path, discard=0, quasi_static=None):
                 "acceleration_depinned": a_d, "acceleration_depinned_err": a_d_err,
                 "acceleration_depinned_model": (float(np.mean([model_force(x) for x in u[:end_dep]]) / mass)
                                                 if end_dep >= 8 else None),
-                "acceleration_depinned_capillary": None})
+                "acceleration_depinned_capillary": None,
+                # the fluid's force on the pad there, over M: what the fitted acceleration
+                # should equal (Newton), and what shows drag and dynamics against the statics
+                "force_depinned_over_mass": None, "force_depinned_over_mass_err": None})
+    if end_dep >= 8:
+        b = block_average(F[:end_dep])
+        res["force_depinned_over_mass"], res["force_depinned_over_mass_err"] = b.mean / mass, b.err / mass
     if cap is not None:
         if end_dep >= 8:
             res["acceleration_depinned_capillary"] = float(np.mean([cap(x) for x in u[:end_dep]]) / mass)
-        res["ode_capillary"] = _ode_result(t, u, float(v[0]), mass, cap, u1_model)
+        res["ode_capillary"] = _ode_result(t, u, float(v[0]), mass, cap, u1_model, F, v)
         # the capillary statics' force over the constant-force part's u, over M
         if end3 >= 8:
             res["acceleration_capillary"] = float(np.mean([cap(x) for x in u[:end3]]) / mass)
@@ -321,8 +347,18 @@ def analyze(path, discard=0, quasi_static=None):
         def measured_force(x):
             return float(np.interp(abs(x), qu, qf)) * math.copysign(1.0, x)
 
-        res["ode_measured"] = _ode_result(t, u, float(v[0]), mass, measured_force, u1_model)
+        res["ode_measured"] = _ode_result(t, u, float(v[0]), mass, measured_force, u1_model, F, v)
         res["ode_measured"]["sweep"] = str(quasi_static)
+        # the measured stiffness below u1: a line through the origin, weighted by the errors
+        Fe = np.array(qs["F_err"], dtype=float)
+        sel = (qu > 0) & (qu <= u1_model) & np.isfinite(qf) & (Fe > 0)
+        if sel.any():
+            w = 1.0 / Fe[sel] ** 2
+            k = -float(np.sum(w * qu[sel] * qf[sel]) / np.sum(w * qu[sel] ** 2))
+            k_err = float(1.0 / math.sqrt(np.sum(w * qu[sel] ** 2)))
+            res["k_quasi_static"], res["k_quasi_static_err"] = k, k_err
+            res["period_quasi_static"] = 2 * math.pi * math.sqrt(mass / k) if k > 0 else None
+            res["period_quasi_static_err"] = (0.5 * res["period_quasi_static"] * k_err / k) if k > 0 else None
     return res
 
 
@@ -343,17 +379,25 @@ def format_summary(r):
              f"period of the half-swings below u1: {r['period_small']:.4g} +- {r['period_small_err']:.2g} tau "
              f"({r['period_small_swings']} half-swings)",
              f"before the lines first re-pin: {r['depinned_duration']:.4g} tau, acceleration "
-             f"{r['acceleration_depinned']:.4g} +- {r['acceleration_depinned_err']:.2g}; the model's mean F(u)/M "
+             f"{r['acceleration_depinned']:.4g} +- {r['acceleration_depinned_err']:.2g} (the fluid's force / M "
+             f"{_g(r['force_depinned_over_mass'])}); the model's mean F(u)/M "
              f"{_g(r['acceleration_depinned_model'])}, the capillary statics' {_g(r['acceleration_depinned_capillary'])}"]
     for key, name in (("ode_model", "the model's F(u)"), ("ode_capillary", "the capillary statics' F(u)"),
                       ("ode_measured", "the measured quasi-static F(u)")):
         if key in r:
             o = r[key]
             amps = ", ".join(f"{a:.3g}" for _, _, a in o["swings"][:4])
-            lines.append(f"ODE M u'' = F(u) - c u' with {name}: c = {o['drag']:.4g} +- {o['drag_err']:.2g}; "
+            lines.append(f"ODE M u'' = F(u) - c u' with {name}: c = {o['drag']:.4g} +- {o['drag_err']:.2g}, "
+                         f"rms distance to the run {o['rms']:.3g} "
+                         f"(from the force itself, F - F(u) = -c v: {o['drag_from_force']:.4g} +- "
+                         f"{o['drag_from_force_err']:.2g}); "
                          f"half-swing amplitudes {amps or 'none'}; period below u1 {o['period_small']:.4g}")
     amps = ", ".join(f"{a:.3g}" for _, _, a in r["swings"][:4])
     lines.append(f"the run's half-swing amplitudes: {amps or 'none'}")
+    if r.get("period_quasi_static") is not None:
+        lines.append(f"the sweep's stiffness below u1: k = {r['k_quasi_static']:.4g} +- {r['k_quasi_static_err']:.2g} "
+                     f"(model k1 = {r['k1']:.4g}): 2 pi sqrt(M/k) = {r['period_quasi_static']:.4g} +- "
+                     f"{r['period_quasi_static_err']:.2g} tau")
     return "\n".join(lines)
 
 
@@ -396,8 +440,8 @@ def figure(r, path):
         smooth = _running_median(w, SMOOTH)
         axw.plot(t, w, color=c, lw=0.6, alpha=0.4)
         axw.plot(t, smooth, color=c, lw=1.5, label=f"{pad} pad (running median of {SMOOTH} samples)")
-        axw.axhline(smooth.max() - DEPINNED, color="0.5", ls=":", lw=1)
-    axw.plot([], [], color="0.5", ls=":", lw=1, label=f"longest - {DEPINNED:g}: depinned below")
+    axw.axhline(r["L"] - DEPINNED, color="0.5", ls=":", lw=1)
+    axw.plot([], [], color="0.5", ls=":", lw=1, label=f"L - {DEPINNED:g}: depinned below")
     axw.set_xlabel("t since release (tau)")
     axw.set_ylabel("wet length (r_c)")
     axw.legend(fontsize=7)

@@ -96,6 +96,10 @@ def test_the_alignment_of_a_synthetic_trajectory():
     assert T == pytest.approx(T_true, rel=1e-3) and tau == pytest.approx(tau_true, rel=1e-2)
     wet = np.stack([np.where(t < t1, 9.0, 12.0), np.where(t < 0.5 * t1, 8.0, 12.0)], axis=1)
     assert alignment.first_order(alignment.regimes_measured(wet)) == ["R3", "R2", "R1"]
+    # a pad never wetted to its edges is depinned, though its wet length never changes
+    never = np.stack([np.full(t.size, 12.0), np.full(t.size, 8.0)], axis=1)
+    assert alignment.first_order(alignment.regimes_measured(never)) == ["R1"]
+    assert alignment.first_order(alignment.regimes_measured(never, 12.0)) == ["R2"]
 
 
 def test_the_ode_integrator_meets_the_damped_oscillator_and_the_drag_fit_finds_its_drag():
