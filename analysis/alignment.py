@@ -36,7 +36,6 @@ Times in tau (the DPD unit), lengths in r_c, forces in kT/r_c.
 import math
 
 import numpy as np
-from numba import njit
 from scipy.optimize import curve_fit, least_squares
 
 from dpdbridge import output, scene as scenes
@@ -198,38 +197,41 @@ def fit_oscillation(t, u, t0, period_guess):
     return float(abs(p[2])), float(err[2]), float(abs(p[1])), float(err[1])
 
 
-@njit(cache=True)
 def _integrate(grid0, dgrid, table, t, u0, v0, mass, c, substeps):
     """Velocity Verlet for M u'' = F(u) - c u' (F linear between table points on a uniform
     grid, held at its ends beyond; the drag's half kick implicit in the new velocity, so
-    the scheme stays second order), substeps per sample interval; u at the times t."""
-    n = t.size
-    out = np.empty(n)
-    u, v = u0, v0
-    out[0] = u
+    the scheme stays second order), substeps per sample interval; u at the times t.
+    Plain Python floats: analysis does not load numba (its commands start fast)."""
+    tab = [float(x) for x in table]
+    last = len(tab) - 1
+    inv = 1.0 / dgrid
 
     def force(x):
-        s = (x - grid0) / dgrid
+        s = (x - grid0) * inv
         if s <= 0.0:
-            return table[0]
-        m = table.size - 1
-        if s >= m:
-            return table[m]
+            return tab[0]
+        if s >= last:
+            return tab[last]
         k = int(s)
         w = s - k
-        return table[k] * (1.0 - w) + table[k + 1] * w
+        return tab[k] * (1.0 - w) + tab[k + 1] * w
 
+    tt = [float(x) for x in t]
+    out = [0.0] * len(tt)
+    u, v = u0, v0
+    out[0] = u
     a = (force(u) - c * v) / mass
-    for i in range(1, n):
-        dt = (t[i] - t[i - 1]) / substeps
+    for i in range(1, len(tt)):
+        dt = (tt[i] - tt[i - 1]) / substeps
+        damp = 1.0 / (1.0 + 0.5 * dt * c / mass)
         for _ in range(substeps):
             vh = v + 0.5 * dt * a
             u += dt * vh
             f = force(u)
-            v = (vh + 0.5 * dt * f / mass) / (1.0 + 0.5 * dt * c / mass)  # the drag at the new v
+            v = (vh + 0.5 * dt * f / mass) * damp  # the drag at the new v
             a = (f - c * v) / mass
         out[i] = u
-    return out
+    return np.array(out)
 
 
 def _tabulate(force, extent, points=4001):
@@ -238,13 +240,16 @@ def _tabulate(force, extent, points=4001):
 
 
 def ode_trajectory(t, u0, v0, mass, force, c, table=None):
-    """u(t) of M u'' = force(u) - c u' from (u0, v0) at t[0]: velocity Verlet with 8 steps
-    per sample interval, force tabulated at 4,001 points over |u| <= 1.5 |u0| + 1 (table:
-    that tabulation, made once by the caller)."""
+    """u(t) of M u'' = force(u) - c u' from (u0, v0) at t[0]: velocity Verlet, the force
+    tabulated at 4,001 points over |u| <= 1.5 |u0| + 1 (table: that tabulation, made once
+    by the caller), with enough steps per sample interval that omega dt <= 0.005 at the
+    table's steepest slope (phase error below 1e-5 per period)."""
     grid, values = table if table is not None else _tabulate(force, 1.5 * abs(u0) + 1.0)
-    t = np.ascontiguousarray(t, dtype=np.float64)
-    return _integrate(float(grid[0]), float(grid[1] - grid[0]), values, t, float(u0), float(v0), float(mass),
-                      float(c), 8)
+    dgrid = float(grid[1] - grid[0])
+    slope = float(np.max(np.abs(np.diff(values)))) / dgrid
+    dt = float(np.max(np.diff(t))) if len(t) > 1 else 0.0
+    substeps = max(1, int(math.ceil(dt * math.sqrt(slope / mass) / 0.005))) if slope > 0 else 1
+    return _integrate(float(grid[0]), dgrid, values, t, float(u0), float(v0), float(mass), float(c), substeps)
 
 
 def fit_drag(t, u, v0, mass, force):
