@@ -21,23 +21,32 @@ import os
 import tempfile
 import time
 
-import numba
-
-__all__ = ["CoreShare", "cores_available", "jobs_dir"]
+__all__ = ["CoreShare", "cores_available", "jobs_dir", "machine_cores"]
 
 
 def jobs_dir():
     return os.environ.get("DPDBRIDGE_JOBS_DIR") or os.path.join(tempfile.gettempdir(), "dpdbridge-jobs")
 
 
-def cores_available():
-    """The cores this process may run on, capped by numba's thread pool."""
-    n = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
-    return max(1, min(n, numba.config.NUMBA_NUM_THREADS))
-
-
-def _machine_cores():
+def machine_cores():
+    """The cores this process may run on (its affinity where the system tells it)."""
     return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+
+
+def cores_available():
+    """machine_cores(), capped by numba's thread pool."""
+    import numba  # here, not at the top: machine_cores() serves commands that start without numba
+    return max(1, min(machine_cores(), numba.config.NUMBA_NUM_THREADS))
+
+
+def _set_threads(n):
+    import numba
+    numba.set_num_threads(n)
+
+
+def _pool():
+    import numba
+    return numba.config.NUMBA_NUM_THREADS
 
 
 class CoreShare:
@@ -59,11 +68,11 @@ class CoreShare:
         # a run whose pool numba caps below the machine's cores (a sweep's worker) takes
         # no share: it counts as a fixed demand
         demand = self.requested
-        if demand == 0 and self.cores < _machine_cores():
+        if demand == 0 and self.cores < machine_cores():
             demand = self.cores
         self._register(demand)
         self.threads = self._share()
-        numba.set_num_threads(self.threads)
+        _set_threads(self.threads)
         self._last = time.monotonic()
 
     def _register(self, demand):
@@ -76,7 +85,10 @@ class CoreShare:
             # written under a temporary name, locked, then renamed: a reader never sees a
             # listed file that is not yet locked
             fd, tmp = tempfile.mkstemp(prefix=".new-", dir=self.directory)
-            f = os.fdopen(fd, "w")
+        except OSError:
+            return
+        f = os.fdopen(fd, "w")
+        try:
             fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
             f.write(f"{demand}\n")
             f.flush()
@@ -84,8 +96,12 @@ class CoreShare:
             path = os.path.join(self.directory, f"{os.getpid()}-{os.path.basename(tmp)[5:]}.job")
             os.rename(tmp, path)
             self._file, self._path = f, path
-        except OSError:
-            self._file = self._path = None
+        except OSError:  # no share: leave nothing behind
+            f.close()
+            try:
+                os.unlink(tmp)
+            except OSError:
+                pass
 
     def _others(self):
         """The demands (threads asked for, 0: a share) of the other live runs."""
@@ -117,7 +133,7 @@ class CoreShare:
 
     def _share(self):
         if self.requested > 0:
-            return min(self.requested, numba.config.NUMBA_NUM_THREADS)
+            return min(self.requested, _pool())
         if self._path is None:
             return self.cores
         others = self._others()
@@ -137,7 +153,7 @@ class CoreShare:
         if n == self.threads:
             return None
         self.threads = n
-        numba.set_num_threads(n)
+        _set_threads(n)
         return n
 
     def close(self):

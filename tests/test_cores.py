@@ -15,10 +15,10 @@ from dpdbridge import cores
 def two_cores(monkeypatch, tmp_path):
     """A 2-core machine whatever this one is; numba's thread count is recorded, not set."""
     monkeypatch.setattr(cores, "cores_available", lambda: 2)
-    monkeypatch.setattr(cores, "_machine_cores", lambda: 2)
+    monkeypatch.setattr(cores, "machine_cores", lambda: 2)
     set_to = []
-    monkeypatch.setattr(cores.numba, "set_num_threads", set_to.append)
-    monkeypatch.setattr(cores.numba.config, "NUMBA_NUM_THREADS", 2)
+    monkeypatch.setattr(cores, "_set_threads", set_to.append)
+    monkeypatch.setattr(cores, "_pool", lambda: 2)
     return tmp_path, set_to
 
 
@@ -87,8 +87,8 @@ def test_a_folder_that_cannot_be_written_means_every_core(two_cores, tmp_path):
 
 def test_a_sweep_worker_capped_by_numba_counts_as_one_fixed_thread(monkeypatch, tmp_path):
     monkeypatch.setattr(cores, "cores_available", lambda: 1)
-    monkeypatch.setattr(cores, "_machine_cores", lambda: 2)
-    monkeypatch.setattr(cores.numba, "set_num_threads", lambda n: None)
+    monkeypatch.setattr(cores, "machine_cores", lambda: 2)
+    monkeypatch.setattr(cores, "_set_threads", lambda n: None)
     worker = cores.CoreShare(0, directory=str(tmp_path))
     assert open(worker._path).read().strip() == "1"
     worker.close()

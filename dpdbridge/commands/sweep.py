@@ -35,6 +35,7 @@ from distributed import Client, LocalCluster, WorkerPlugin, wait
 from tqdm import tqdm
 
 from .. import output, scene as scenes
+from ..cores import machine_cores
 from ..shear import total_steps
 from . import sweepfile
 from .errors import CommandError
@@ -256,8 +257,7 @@ def main(args):
         raise CommandError(f"--out {args.out}: cannot make the folder: {e.strerror}") from None
     jobs = _jobs(sweep, out)
     # a batch cluster gets a worker per run unless told; a laptop one per core it may use
-    parallel = args.jobs or (len(jobs) if args.cluster else
-                             len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count())
+    parallel = args.jobs or (len(jobs) if args.cluster else machine_cores())
     outcome = {}
     try:
         for j, why in finish(jobs, parallel, log, "runs", args.quiet, args.scheduler,
