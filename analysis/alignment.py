@@ -151,7 +151,6 @@ def capillary_force(bridge, gamma, W, u_extent):
 
     def force(x):
         return float(np.interp(abs(x), g, F)) * math.copysign(1.0, x)
-    force.grid_end = float(g[-1])
     return force
 
 
@@ -344,7 +343,6 @@ def analyze(path, discard=0, quasi_static=None):
         # the capillary statics' force over the constant-force part's u, over M
         if end3 >= 8:
             res["acceleration_capillary"] = float(np.mean([cap(x) for x in u[:end3]]) / mass)
-        res["capillary_force_u0"] = cap(u0)
     if quasi_static is not None:
         qs = bridge_analysis.analyze(quasi_static)
         qu, qf = np.array(qs["u"]), np.array(qs["F"], dtype=float)
