@@ -148,3 +148,15 @@ def test_scenes_lists_and_copies_the_shipped_scenes_without_overwriting(tmp_path
     assert cli.main(["scenes", "copy", "quickstar"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "did you mean quickstart" in err
+
+
+def test_a_listing_piped_into_head_ends_quietly():
+    """`dpdbridge scenes | head -1`: the reader closes the pipe; no 'internal error', exit 0."""
+    import subprocess
+    import sys
+    p = subprocess.Popen([sys.executable, "-m", "dpdbridge", "scenes"], stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE)
+    p.stdout.readline()
+    p.stdout.close()
+    err = p.stderr.read().decode()
+    assert p.wait(60) == 0 and err == "", err

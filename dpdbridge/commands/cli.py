@@ -233,6 +233,12 @@ def main(argv=None):
     except KeyboardInterrupt:
         print("\ndpdbridge: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # the reader went away (| head): stop quietly, as other tools do
+        try:
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        except OSError:
+            pass
+        return 0
     except Exception as e:  # a bug or an unforeseen input: one line, the traceback with --debug
         if debug:
             raise
