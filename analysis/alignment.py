@@ -147,10 +147,14 @@ def capillary_force(bridge, gamma, W, u_extent):
     if len(ok) < 2:
         return None
     g = grid[ok]
-    F = gamma * W * np.array([states[i].Fx for i in ok])
+    return odd_force(g, gamma * W * np.array([states[i].Fx for i in ok]))
 
+
+def odd_force(u, F):
+    """F(u) for either sign of u from its values at u >= 0 (linear between them, held at
+    the ends): F(-u) = -F(u), the bridge's mirror image."""
     def force(x):
-        return float(np.interp(abs(x), g, F)) * math.copysign(1.0, x)
+        return float(np.interp(abs(x), u, F)) * math.copysign(1.0, x)
     return force
 
 
@@ -346,10 +350,7 @@ def analyze(path, discard=0, quasi_static=None):
     if quasi_static is not None:
         qs = bridge_analysis.analyze(quasi_static)
         qu, qf = np.array(qs["u"]), np.array(qs["F"], dtype=float)
-
-        def measured_force(x):
-            return float(np.interp(abs(x), qu, qf)) * math.copysign(1.0, x)
-
+        measured_force = odd_force(qu, qf)
         res["ode_measured"] = _ode_result(t, u, float(v[0]), mass, measured_force, u1_model, F, v)
         res["ode_measured"]["sweep"] = str(quasi_static)
         # the measured stiffness below u1: a line through the origin, weighted by the errors
