@@ -1,7 +1,8 @@
 """Capillary self-alignment: a released top pad's trajectory (shear.mode = 'released')
 against what the quasi-static model predicts.
 
-The run holds the top pad at u0 during its equilibration, then lets it go; from the
+The run holds the top pad at u0 during its equilibration (placed there, or moved there
+from u = 0 first: shear.approach_velocity), then lets it go; from the
 release on (t = 0) it stores the pad's x offset u(t), its velocity v(t), the fluid's force
 on it F(t) and the contact lines of each sample.  This module gives
 
@@ -22,6 +23,9 @@ on it F(t) and the contact lines of each sample.  This module gives
 * each half-swing between successive crossings of u = 0 (``swings``: its start, length
   and largest |u|), and ``period_small``: twice the mean half-swing among those that stay
   below u1 (the elastic regime, where 2 pi sqrt(M / k1) applies);
+* ``release``: the held bridge over the second half of its hold at u0, the force on the
+  pad against the model's and the statics' F(u0) and the wet lengths' drift: a bridge
+  still spreading when it is let go starts away from the quasi-static state;
 * the damped ODE M u'' = F(u) - c u' from the release, with F(u) from the analytic model
   (``ode_model``), for strip pads under topographic confinement from the strip's exact
   capillary statics with the liquid's area held (``ode_capillary``, `analysis.capillary2d`),
@@ -76,8 +80,32 @@ def read(path):
     if not after.any():
         raise ValueError(f"{path}: the pad was not released yet (no sample after run.equilibration)")
     data = {k: v[1][after] for k, v in series.items()}
-    data["t"] = (steps[after] - scene["run"]["equilibration"]) * scene["run"]["dt"]
+    eq0, dt = scene["run"]["equilibration"], scene["run"]["dt"]
+    data["t"] = (steps[after] - eq0) * dt
+    # the held pad's last part at u0 (after an approach, if any): was the start at rest?
+    u_all = series["u"][1].reshape(-1)
+    at_u0 = (~after) & (u_all == scene["shear"]["u0"])
+    data["hold"] = {"t": (steps[at_u0] - eq0) * dt, "F": series["force_top"][1][at_u0, 0],
+                    "wet_length": series["wet_length"][1][at_u0]}
     return data, bridge, float(bridge["pad_mass"])
+
+
+def release_state(hold, u0, model_force, cap):
+    """The held bridge at u0 over the second half of its hold (at least 8 samples): the
+    mean force on the pad with its block error, against the model's and the capillary
+    statics' F(u0), and each pad's wet length (mean, and its drift in r_c per 100 tau from
+    a straight-line fit: a bridge still spreading or receding when it is let go starts
+    away from the quasi-static state).  None with too short a hold."""
+    t = hold["t"]
+    sel = t >= 0.5 * t[0] if t.size else t.astype(bool)
+    if sel.sum() < 8:
+        return None
+    b = block_average(hold["F"][sel])
+    wet = hold["wet_length"][sel]
+    drift = [float(np.polyfit(t[sel], wet[:, k], 1)[0] * 100.0) for k in range(2)]
+    return {"duration": float(-t[sel][0]), "force": b.mean, "force_err": b.err, "force_model": model_force(u0),
+            "force_capillary": None if cap is None else cap(u0),
+            "wet_length": [float(x) for x in wet.mean(axis=0)], "wet_drift_per_100tau": drift}
 
 
 def regimes_measured(wet, full=None):
@@ -347,6 +375,7 @@ def analyze(path, discard=0, quasi_static=None):
         # the capillary statics' force over the constant-force part's u, over M
         if end3 >= 8:
             res["acceleration_capillary"] = float(np.mean([cap(x) for x in u[:end3]]) / mass)
+    res["release"] = release_state(data["hold"], u0, model_force, cap)
     if quasi_static is not None:
         qs = bridge_analysis.analyze(quasi_static)
         qu, qf = np.array(qs["u"]), np.array(qs["F"], dtype=float)
@@ -370,9 +399,20 @@ def _g(x):
     return "n/a" if x is None else f"{x:.4g}"
 
 
+def _release_line(rel):
+    if rel is None:
+        return []
+    drift = ", ".join(f"{x:+.2g}" for x in rel["wet_drift_per_100tau"])
+    wet = ", ".join(f"{x:.3g}" for x in rel["wet_length"])
+    return [f"held at u0 (last {rel['duration']:.4g} tau before the release): force {rel['force']:.4g} +- "
+            f"{rel['force_err']:.2g}, model F(u0) {rel['force_model']:.4g}, capillary statics "
+            f"{_g(rel['force_capillary'])}; wet lengths (bottom, top) {wet}, drifting {drift} r_c per 100 tau"]
+
+
 def format_summary(r):
     lines = [f"{r['file']}: released pad, mass {r['mass']:g}, from u0 = {r['u0']:.3g} (L = {r['L']:g}, h = {r['h']:g}, "
              f"theta_b = {r['theta_bottom']:g}, theta_t = {r['theta_top']:g} deg, gamma = {r['surface_tension']:.4g})",
+             *_release_line(r.get("release")),
              f"regimes in the order they appear: measured (contact lines) {' -> '.join(r['regime_order'])}; "
              f"model (u1 = {r['u1_model']:.3g}, u2 = {r['u2_model']:.3g}) {' -> '.join(r['regime_order_model'])}",
              f"constant-force part (both lines sliding): {r['constant_force_duration']:.4g} tau, acceleration "

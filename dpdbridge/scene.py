@@ -426,6 +426,17 @@ def _check_bridge(scene, rlist):
     for k in ("equilibration", "sampling"):
         if sh[k] % out["every"]:
             raise SceneError(f"shear.{k}: must be a multiple of output.every ({out['every']})")
+    if sh["target_error"] is None:
+        if sh["sampling_max"] is not None:
+            raise SceneError("shear.sampling_max: only with shear.target_error (adaptive sampling)")
+    else:
+        if sh["mode"] != "steps":
+            raise SceneError(f"shear.target_error: needs shear.mode = 'steps' (a u-step that samples until its error "
+                             f"bar is reached), not {sh['mode']!r}")
+        most = sh["sampling_max"]
+        if most is not None and (most < sh["sampling"] or most % sh["sampling"]):
+            raise SceneError(f"shear.sampling_max: must be a multiple of shear.sampling ({sh['sampling']}) and at "
+                             f"least it, got {most}")
     _one_of(wet, "A_sw_bottom", "theta_bottom")
     _one_of(wet, "A_sw_top", "theta_top")
     if geo["confinement"] == "chemical":
@@ -442,8 +453,9 @@ def _check_released(scene, released):
         for k in ("mass", "density"):
             if pad[k] is not None:
                 raise SceneError(f"pad.{k}: only for shear.mode = 'released'")
-        if sh["u0"] is not None:
-            raise SceneError("shear.u0: only for shear.mode = 'released'")
+        for k in ("u0", "approach_velocity"):
+            if sh[k] is not None:
+                raise SceneError(f"shear.{k}: only for shear.mode = 'released'")
         return
     if sh["u0"] is None:
         raise SceneError("shear.u0: a released pad needs the offset it starts from")
@@ -454,6 +466,18 @@ def _check_released(scene, released):
     for k in ("u_end", "u_end_h"):
         if sh[k] is not None:
             raise SceneError(f"shear.{k}: a released pad starts from shear.u0 and has no last displacement")
+    v = sh["approach_velocity"]
+    if v is not None:
+        run = scene["run"]
+        n = approach_steps(sh["u0"], v, run["dt"])
+        if n > run["equilibration"]:
+            raise SceneError(f"shear.approach_velocity: moving to u0 = {sh['u0']:g} at {v:g} takes {n} steps, more than "
+                             f"run.equilibration = {run['equilibration']} (the pad is released at its end)")
+
+
+def approach_steps(u0, v, dt):
+    """The steps a held pad takes to move from u = 0 to u0 at velocity v."""
+    return int(math.ceil(u0 / (v * dt) - 1e-9))
 
 
 def _one_of(wet, a_key, theta_key):

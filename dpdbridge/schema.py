@@ -128,6 +128,11 @@ SCHEMA = {
                     "the capillary self-alignment; [pad])", choices=("steps", "ramp", "none", "released")),
         "u0": Key("float", None, "released: the offset the top pad is held at and released from", optional=True,
                   positive=True),
+        "approach_velocity": Key("float", None, "released: move the held pad from u = 0 to shear.u0 at this velocity "
+                                 "at the start of run.equilibration (a quasi-static approach: the bridge is built "
+                                 "aligned and its contact lines follow the pad, as in a sweep), then hold it there for "
+                                 "the rest; left out: the pad is placed at u0 from the start", optional=True,
+                                 positive=True),
         "du": Key("float", 0.25, "displacement step (steps), or the width of the u bins (ramp)", positive=True),
         "u_end": Key("float", None, "last displacement; give this or u_end_h", optional=True, low=0.0),
         "u_end_h": Key("float", None, "last displacement as a multiple of geometry.h", optional=True, low=0.0),
@@ -137,7 +142,15 @@ SCHEMA = {
         "move_velocity": Key("float", 0.1, "steps: pad velocity while it moves by du", positive=True),
         "equilibration": Key("int", 1000, "steps: steps after each move before sampling (a multiple of "
                              "output.every)", low=0),
-        "sampling": Key("int", 4000, "steps: sampled steps at each u (a multiple of output.every)", positive=True),
+        "sampling": Key("int", 4000, "steps: sampled steps at each u (a multiple of output.every); with "
+                        "shear.target_error, the least, and what each extension adds", positive=True),
+        "target_error": Key("float", None, "steps: sample each u until the standard error of its mean lateral force "
+                            "(kT/r_c; the F that `dpdbridge analyze` reports: (F_top - F_bottom)/2 along x, "
+                            "conservative on smooth walls, full on particle walls; block-averaged) is at most this, "
+                            "shear.sampling steps at a time, up to shear.sampling_max; left out: shear.sampling steps "
+                            "at every u", optional=True, positive=True),
+        "sampling_max": Key("int", None, "steps, with shear.target_error: the most sampled steps at one u (a "
+                            "multiple of shear.sampling); default 8 x shear.sampling", optional=True, positive=True),
         "velocity": Key("float", 0.005, "ramp: pad velocity", positive=True),
         "gap": Key("str", "fixed", "'fixed': the gap stays h (the model's assumption); 'free' (steps): after "
                    "each stage the top pad moves in z, during the next move, by shear.gap_compliance x (mean normal "

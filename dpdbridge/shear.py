@@ -25,9 +25,10 @@ import math
 import numpy as np
 from scipy import ndimage
 
+from .blocking import block_average
 from .contact import CONTACT_LINES, PADS, pad_lines
 from .observables import XYZ, Observable
-from .scene import shear_u_end
+from .scene import approach_steps, shear_u_end
 
 
 class Protocol:
@@ -38,11 +39,14 @@ class Protocol:
         self.du = sh["du"]
         self.u_end = shear_u_end(scene)
         self.dt = run["dt"]
+        self.target_error = None
         eq0 = run["equilibration"]
         if self.mode == "released":
             self.eq0 = eq0
             self.total = run["steps"]
             self.nstages = 2
+            self.v_approach = sh["approach_velocity"]
+            self.n_approach = 0 if self.v_approach is None else approach_steps(self.u_end, self.v_approach, self.dt)
             return
         if self.mode == "ramp":
             self.v = sh["velocity"]
@@ -82,17 +86,61 @@ class Protocol:
         self.vel = np.array(vel)
         self.total = int(s)
         self.nstages = k_last + 1
+        # adaptive sampling (shear.target_error): a stage's sampling grows by `chunk` steps
+        # at a time, up to `most`; `extended[k]`: the chunks stage k has been given
+        self.target_error = sh["target_error"] if self.mode == "steps" else None
+        self.chunk = sh["sampling"]
+        self.most = (sh["sampling_max"] or 8 * self.chunk) if self.target_error else self.chunk
+        self.extended = np.zeros(self.nstages, dtype=np.int64)
+
+    def sampling_steps(self, k):
+        """The steps stage k samples for (so far, with adaptive sampling)."""
+        return int(self.end[k] - self.sample_start[k])
+
+    def can_extend(self, k):
+        return self.target_error is not None and self.sampling_steps(k) + self.chunk <= self.most
+
+    def extend(self, k):
+        """Stage k samples `chunk` steps more: it and every later stage end that much later
+        (u(step) stays a closed form of the step and the stages' lengths, which a resume
+        rebuilds from the output: `restore_extensions`)."""
+        n = self.chunk
+        self.end[k:] += n
+        for a in (self.start, self.move_end, self.sample_start):
+            a[k + 1:] += n
+        self.total += n
+        self.extended[k] += 1
+
+    def restore_extensions(self, finished_samples, current_samples):
+        """A resumed run's extensions: `finished_samples` the sample count of each finished
+        stage (qs_samples), `current_samples` those of the unfinished stage so far.  A stage
+        that reached the end of its planned sampling unfinished was extended there (the
+        decision comes before the checkpoint)."""
+        per = self.chunk // self.every
+        for k, n in enumerate(finished_samples):
+            for _ in range((int(n) - per) // per):
+                self.extend(k)
+        k = len(finished_samples)
+        if self.target_error is not None and k < self.nstages and current_samples >= per:
+            for _ in range((current_samples - per) // per + 1):
+                if self.can_extend(k):
+                    self.extend(k)
 
     def describe(self):
         if self.mode == "released":
-            return (f"released: the top pad held at u0 = {self.u_end:g} for {self.eq0} steps, then a free rigid body; "
-                    f"{self.total} steps")
+            held = (f"moved from u = 0 to u0 = {self.u_end:g} at {self.v_approach:g} in {self.n_approach} steps and "
+                    f"held there to step {self.eq0}" if self.n_approach else
+                    f"held at u0 = {self.u_end:g} for {self.eq0} steps")
+            return f"released: the top pad {held}, then a free rigid body; {self.total} steps"
         if self.mode == "ramp":
             return (f"shear: ramp of the top pad at v = {self.v:g} to u = {self.u_end:g} after {self.eq0} steps, "
                     f"samples binned by du = {self.du:g}; {self.total} steps")
         back = " and back to 0" if self.sweep == "return" else ""
-        return (f"shear: {self.nstages} quasi-static steps of du = {self.du:g} to u = {self.u_end:g}{back}; "
-                f"{self.total} steps")
+        adaptive = (f", each u sampled until the error of its mean lateral force is at most {self.target_error:g} "
+                    f"({self.chunk} to {self.most} steps)" if self.target_error else "")
+        steps = f"at least {self.total}" if self.target_error else f"{self.total}"
+        return (f"shear: {self.nstages} quasi-static steps of du = {self.du:g} to u = {self.u_end:g}{back}{adaptive}; "
+                f"{steps} steps")
 
     def stage_of(self, step):
         """The stage that the step ending at `step` belongs to (step >= 1)."""
@@ -105,7 +153,9 @@ class Protocol:
     def u(self, step):
         """Displacement of the top pad after `step` steps (a released pad's while it is held)."""
         if self.mode == "released":
-            return self.u_end
+            if step >= self.n_approach:
+                return self.u_end
+            return min(step * self.v_approach * self.dt, self.u_end)
         if self.mode == "ramp":
             return min(max(step - self.eq0, 0) * self.v * self.dt, self.u_end)
         k = int(np.searchsorted(self.end, step, side="right"))
@@ -244,8 +294,8 @@ class PadBody:
         self.free = np.array([True, False, bool(free_z)])
         self.solid = solid
         self.s = None
-        self.x = np.array([protocol.u_end, 0.0, 0.0])
-        self.v = np.zeros(3)
+        self.x = np.array([protocol.u(0), 0.0, 0.0])
+        self.v = self._held_velocity(0)
         self.f = np.zeros(3)
 
     def describe(self):
@@ -255,6 +305,11 @@ class PadBody:
 
     def released(self, step):
         return step >= self.protocol.eq0
+
+    def _held_velocity(self, step):
+        """A held pad's velocity over the step from `step` (its approach to u0, then 0)."""
+        p = self.protocol
+        return np.array([(p.u(step + 1) - p.u(step)) / p.dt, 0.0, 0.0])
 
     def u(self, step):
         return float(self.x[0])
@@ -289,9 +344,16 @@ class PadBody:
     def move(self, walls, st, dt):
         """The step st.step -> st.step + 1 has just drifted the fluid: drift the pad too."""
         sol = walls.solids[self.s]
-        if self.released(st.step):
+        step = st.step
+        if self.released(step):
             shift = self.v * dt
             self.x = self.x + shift
+        else:                                # held: where the approach has it (a closed form of the step)
+            x = np.array([self.protocol.u(step + 1), 0.0, 0.0])
+            shift = x - self.x
+            self.x = x
+            self.v = self._held_velocity(step + 1)
+        if shift.any():
             p = st.pos[sol.start:sol.stop]
             if p.size:                       # the pad's wall particles move with it
                 p += shift
@@ -382,19 +444,27 @@ SUMMARY = (("qs_u", (), None, np.float64), ("qs_gap", (), None, np.float64), ("q
 class Stages:
     """Accumulates each stage's samples and produces its summary."""
 
-    def __init__(self, protocol, probe, geometry, level, break_fraction):
+    def __init__(self, protocol, probe, geometry, level, break_fraction, conservative=True):
         self.protocol = protocol
         self.probe = probe
         self.g = geometry
         self.level = level
         self.break_fraction = break_fraction
         self.drive = None
+        # the lateral force's estimator for adaptive sampling: analyze's F
+        self.force_keys = (("force_top_conservative", "force_bottom_conservative") if conservative
+                           else ("force_top", "force_bottom"))
         self.reset()
         self.stop_reason = None
 
     def reset(self):
         self.n = 0
         self.sums = {}
+        self.lateral = []
+
+    def error(self):
+        """The block-averaged standard error of the stage's mean lateral force so far."""
+        return block_average(np.array(self.lateral)).err
 
     def observables(self):
         nb = self.probe.edges.size - 1
@@ -429,6 +499,9 @@ class Stages:
         for k in STAGE_SERIES:
             self.sums[k] = self.sums.get(k, 0.0) + np.asarray(named[k], dtype=float)
         self.n += 1
+        if self.protocol.target_error is not None:
+            top, bottom = self.force_keys
+            self.lateral.append(0.5 * (float(named[top][0]) - float(named[bottom][0])))
 
     def connected(self, sim):
         """Whether liquid joins the two pads now: the y-averaged fluid density on a 1 r_c

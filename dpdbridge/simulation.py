@@ -150,7 +150,7 @@ class Simulation:
         sh = scene["shear"]
         probe = shear.BridgeProbe(scene, self.bridge)
         self.stages = shear.Stages(self.protocol, probe, self.bridge, 0.5 * scene["geometry"]["density"],
-                                   sh["break_fraction"])
+                                   sh["break_fraction"], conservative=scene["walls"]["model"] == "smooth")
         if sh["mode"] == "released":
             pad = scene["pad"]
             g = self.bridge
@@ -264,10 +264,31 @@ class Simulation:
         """Add this sample to its stage; at a stage's end fill in the qs_* summary."""
         named = {o.name: v for o, v in zip(self.observables, values)}
         self.stages.add(named)
-        if self.protocol.is_stage_end(step):
+        p = self.protocol
+        if p.is_stage_end(step):
+            k = p.stage_of(step)
+            if p.can_extend(k) and not self.stages.error() <= p.target_error:
+                p.extend(k)              # sample on: the error bar is not reached yet
+                self.walls.drive.attach(self.walls, self.state)   # the pad's velocity: at rest, not moving on
+                return values
             summ = self.stages.summary(self)
             values = [summ[o.name] if o.name in summ else v for o, v in zip(self.observables, values)]
         return values
+
+    def restore_protocol(self, h5):
+        """After a resume with adaptive sampling: the stages' extensions from the output (the
+        sample counts of the finished stages and of the unfinished one so far), and the pad
+        put where the extended protocol has it."""
+        p = self.protocol
+        if p is None or p.target_error is None:
+            return
+        done = output.read_observable(h5, "qs_u")[0]
+        finished = output.read_observable(h5, "qs_samples")[1]
+        steps = output.read_observable(h5, "u")[0]
+        after = done[-1] if done.size else 0
+        p.restore_extensions(finished, int(np.count_nonzero((steps > after) & (steps <= self.state.step))))
+        self.walls.drive.attach(self.walls, self.state)
+        self.forcefield.density(self.state, self.neighbours)   # the walls' fields with the pad where it is
 
     def restore_stage(self, h5):
         """After a resume: re-add the samples of the unfinished stage from the output (a
@@ -395,6 +416,9 @@ def _run(scene, path, total_steps, resume, log, on_step, stop, share):
                       force=np.ascontiguousarray(force), step=step)
         sim = Simulation(scene, derived, state, list_reference=ref, layout=layout, wall_density=wall_density)
         sim.interrupted = False
+        with output.open_run(path) as h5:
+            sim.restore_protocol(h5)
+        limit = total_steps
         total_steps = total_steps or sim.total_steps()
         if step >= total_steps:
             log(f"{path} is already at step {step}: nothing to run; {_how_to_go_on(sim, step)}")
@@ -404,6 +428,7 @@ def _run(scene, path, total_steps, resume, log, on_step, stop, share):
         log(f"resuming {path} at step {step} of {total_steps}")
     else:
         sim = Simulation(scene)
+        limit = total_steps
         total_steps = total_steps or sim.total_steps()
         series = [(o.name, o.shape(sim), o.dtype, o.labels(sim)) for o in sim.observables]
         extra = {"n_fluid": sim.n_fluid, "solids": sim.layout(), "derived": sim.derived.to_json()}
@@ -434,6 +459,8 @@ def _run(scene, path, total_steps, resume, log, on_step, stop, share):
                 raise
             if values is not None:
                 out.record(st.step, values)
+            if limit is None:            # an adaptive protocol grows while it runs
+                total_steps = sim.total_steps()
             stopped = sim.stages is not None and sim.stages.stop_reason is not None
             if st.step % every_ckpt == 0 or st.step == total_steps or stopped:
                 out.checkpoint(st, sim.neighbours.ref)

@@ -66,6 +66,42 @@ def test_a_released_run_resumes_bit_for_bit(tmp_path):
         assert np.array_equal(output.read_last_frame(ha)[1], output.read_last_frame(hb)[1])
 
 
+def test_an_approach_moves_the_held_pad_from_0_to_u0_and_resumes_bit_for_bit(tmp_path):
+    """shear.approach_velocity: the held pad starts at u = 0 (the bridge built aligned),
+    moves to u0 at the given velocity (the wall moves with that velocity, for the
+    thermostat and friction in its frame), rests there and is released from rest; a run
+    stopped during the approach resumes bit for bit."""
+    over = ["run.steps=500", "shear.approach_velocity=0.1"]          # 1.5 / (0.1 x 0.01): 1,500 steps
+    with pytest.raises(scenes.SceneError, match="shear.approach_velocity: .* 1500 steps, more than run.equilibration"):
+        scenes.parse(RELEASED, overrides=over)
+    with pytest.raises(scenes.SceneError, match="shear.approach_velocity: only for shear.mode = 'released'"):
+        scenes.parse(BRIDGE, overrides=["shear.approach_velocity=0.1"])
+    over = ["run.steps=500", "shear.approach_velocity=1.0"]          # 150 steps, held to 200, released
+    sim = Simulation(scenes.parse(RELEASED, overrides=over))
+    pad = sim.walls.drive
+    assert pad.x[0] == 0.0 and pad.v[0] == pytest.approx(1.0, abs=1e-9) and "moved from u = 0 to u0 = 1.5" in " ".join(sim.effects())
+    sim.advance(100)
+    assert pad.x[0] == pytest.approx(1.0, abs=1e-12) and pad.v[0] == pytest.approx(1.0, abs=1e-9)
+    sim.advance(60)
+    assert pad.x[0] == 1.5 and pad.v[0] == 0.0
+    sim.advance(39)
+    assert pad.x[0] == 1.5 and pad.v[0] == 0.0
+    sim.advance(1)                                                   # step 200: released from rest at u0
+    assert pad.x[0] == 1.5 and 0 < abs(pad.v[0]) < 1e-2              # its first half-kick
+    sim.advance(100)
+    assert pad.x[0] != 1.5
+    a, b = tmp_path / "a.h5", tmp_path / "b.h5"
+    simulation.run(scenes.parse(RELEASED, overrides=over), a)
+    simulation.run(scenes.parse(RELEASED, overrides=over), b, total_steps=100)     # stopped mid-approach
+    simulation.run(scenes.parse(RELEASED, overrides=over), b, resume=True)
+    with output.open_run(a) as ha, output.open_run(b) as hb:
+        u = output.read_observable(ha, "pad_position")[1][:, 0]
+        assert u[0] == pytest.approx(0.1, abs=1e-12) and u[14] == 1.5          # sampled every 10 steps
+        for name in ("pad_position", "pad_velocity", "force_top"):
+            assert np.array_equal(output.read_observable(ha, name)[1], output.read_observable(hb, name)[1]), name
+        assert np.array_equal(output.read_last_frame(ha)[1], output.read_last_frame(hb)[1])
+
+
 def test_the_pad_is_held_until_the_release_and_drag_and_load_act_only_when_given():
     """With a free gap the released pad moves along z too (the bridge's adhesion, its
     load); without one it stays at the gap h."""
@@ -135,3 +171,16 @@ def test_the_capillary_force_of_a_strip_restores_and_is_odd():
     # small u: the elastic slope 2 gamma W / h of the model's first regime
     assert F(0.5) / 0.5 == pytest.approx(-2 * 7.5 * 4.0 / 4.0, rel=0.02)
     assert alignment.capillary_force(dict(bridge, confinement="chemical"), 7.5, 4.0, 3.0) is None
+
+
+def test_the_state_at_release_reports_the_held_force_and_the_wet_lengths_drift():
+    t = np.arange(-200.0, 0.0, 0.1)
+    rng = np.random.default_rng(2)
+    hold = {"t": t, "F": -40.0 + rng.normal(0.0, 5.0, t.size),
+            "wet_length": np.stack([np.full(t.size, 38.0), 32.0 + 0.005 * (t - t[0])], axis=1)}
+    r = alignment.release_state(hold, 12.0, lambda x: -32.0, None)
+    assert r["duration"] == pytest.approx(100.0, abs=0.2)           # the second half of the hold
+    assert r["force"] == pytest.approx(-40.0, abs=4 * r["force_err"]) and 0 < r["force_err"] < 1.0
+    assert r["force_model"] == -32.0 and r["force_capillary"] is None
+    assert r["wet_drift_per_100tau"] == pytest.approx([0.0, 0.5], abs=1e-9)
+    assert alignment.release_state({k: v[:10] for k, v in hold.items()}, 12.0, lambda x: -32.0, None) is None

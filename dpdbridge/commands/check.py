@@ -2,7 +2,7 @@
 table included) without running it, and say what it will run and about what it costs."""
 
 from .. import derived, estimate, scene as scenes
-from ..shear import total_steps
+from ..shear import Protocol, total_steps
 
 
 def load_scene(path, overrides):
@@ -21,11 +21,20 @@ def describe(scene):
     preset = f"run.fidelity = {run['fidelity']!r}" if run["fidelity"] else "no run.fidelity preset"
     n = estimate.particles(scene)
     cpu = estimate.cpu_seconds(scene, steps)
+    length = f"{steps:,} steps" + (" (the shear protocol's length)" if steps != run["steps"] else "")
+    if scene["geometry"]["kind"] == "bridge" and sh["target_error"] is not None:
+        p = Protocol(scene)
+        most = p.total + p.nstages * (p.most - p.chunk)
+        if run["steps"] is not None:
+            most = min(most, run["steps"])
+        knobs.append(f"shear.target_error = {sh['target_error']:g} (each u sampled {p.chunk} to {p.most} steps)")
+        length = f"{steps:,} to {most:,} steps (adaptive sampling)"
+        cpu = f"{cpu:,.0f} to {estimate.cpu_seconds(scene, most):,.0f}"
+    else:
+        cpu = f"{cpu:,.0f}"
     return [f"  {', '.join(knobs)} ({preset})",
-            f"  {steps:,} steps"
-            + (" (the shear protocol's length)" if steps != run["steps"] else "")
-            + f"; about {n:,} particles: ~{cpu:,.0f} CPU-s at {estimate.CPU_S_PER_PARTICLE_STEP:g} CPU-s "
-              "per particle-step (bridge runs on a 2-core machine; `dpdbridge bench --threads 1` measures yours)"]
+            f"  {length}; about {n:,} particles: ~{cpu} CPU-s at {estimate.CPU_S_PER_PARTICLE_STEP:g} CPU-s "
+            "per particle-step (bridge runs on a 2-core machine; `dpdbridge bench --threads 1` measures yours)"]
 
 
 def main(args):

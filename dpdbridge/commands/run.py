@@ -83,6 +83,8 @@ def run_scene(scene, path, resume=False, quiet=False):
             bar["tqdm"] = tqdm(total=total, initial=step, unit="step", disable=quiet, file=sys.stderr,
                                smoothing=0.1, mininterval=0.5, dynamic_ncols=True)
         else:
+            if total != bar["tqdm"].total:      # adaptive sampling lengthened a stage
+                bar["tqdm"].total = total
             bar["tqdm"].update(1)
 
     old = {sig: signal.signal(sig, handler) for sig in (signal.SIGINT, signal.SIGTERM)}
