@@ -17,6 +17,9 @@ on it F(t) and the contact lines of each sample.  This module gives
   ``acceleration_model`` = F3 / M, F3 = -gamma W (cos theta_b + cos theta_t) sign(u0)
   (strip pads; L for square ones) with the run's calibrated angles and the liquid's
   measured gamma;
+  and the conservative force over M there (``force_constant_over_mass``: the capillary
+  pull alone, which the statics and F3 predict; the acceleration is that less the drag,
+  and falls as the pad speeds up);
 * the oscillation after the pad first crosses u = 0: u = A exp(-t/tau) cos(2 pi t / T +
   phi) + c fitted, ``period`` T against ``period_model`` = 2 pi sqrt(M / k1), k1 = 2
   gamma W / h (the elastic stiffness at u = 0);
@@ -368,6 +371,14 @@ def analyze(path, discard=0, quasi_static=None):
     if end_dep >= 8:
         b = block_average(F[:end_dep])
         res["force_depinned_over_mass"], res["force_depinned_over_mass_err"] = b.mean / mass, b.err / mass
+    # the capillary pull alone over the constant-force part: the conservative force on the
+    # pad (field forces and reflections), without the friction and the pair drag whose
+    # noise buries the full force's mean; the statics and F3 predict this one
+    Fc = data["force_top_conservative"][:, 0]
+    res["force_constant_over_mass"] = res["force_constant_over_mass_err"] = None
+    if end3 >= 8:
+        b = block_average(Fc[:end3])
+        res["force_constant_over_mass"], res["force_constant_over_mass_err"] = b.mean / mass, b.err / mass
     if cap is not None:
         if end_dep >= 8:
             res["acceleration_depinned_capillary"] = float(np.mean([cap(x) for x in u[:end_dep]]) / mass)
@@ -416,7 +427,11 @@ def format_summary(r):
              f"regimes in the order they appear: measured (contact lines) {' -> '.join(r['regime_order'])}; "
              f"model (u1 = {r['u1_model']:.3g}, u2 = {r['u2_model']:.3g}) {' -> '.join(r['regime_order_model'])}",
              f"constant-force part (both lines sliding): {r['constant_force_duration']:.4g} tau, acceleration "
-             f"{r['acceleration']:.4g} +- {r['acceleration_err']:.2g}, model F3/M = {r['acceleration_model']:.4g}",
+             f"{r['acceleration']:.4g} +- {r['acceleration_err']:.2g}, model F3/M = {r['acceleration_model']:.4g}; "
+             "the conservative force there / M " + (
+                 "n/a" if r["force_constant_over_mass"] is None else
+                 f"{r['force_constant_over_mass']:.4g} +- {r['force_constant_over_mass_err']:.2g}")
+             + f", the capillary statics' {_g(r['acceleration_capillary'])}",
              f"oscillation: period {r['period']:.4g} +- {r['period_err']:.2g} tau (first crossing of u = 0 at "
              f"t = {r['first_crossing']:.4g}), model 2 pi sqrt(M/k1) = {r['period_model']:.4g}; decay time "
              f"{r['decay_time']:.4g} +- {r['decay_time_err']:.2g}",

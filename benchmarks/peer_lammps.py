@@ -32,12 +32,14 @@ def lammps_env(venv):
     return env
 
 
-def lammps_rate(venv, work, n, ranks, nsteps):
-    """Particle-steps/s from the 'Performance:' line (k- or Matom-step/s) of a timed in.mdpd_bulk run."""
+def lammps_rate(venv, work, n, ranks, nsteps, prep_steps=500):
+    """Particle-steps/s from the 'Performance:' line (k- or Matom-step/s) of a timed in.mdpd_bulk run
+    (its liquid equilibrated for prep_steps steps first, once per N, on 2 ranks)."""
     env = lammps_env(venv)
     if not (work / f"bulk_{n}.data").exists():
-        subprocess.run(["lmp", "-in", str(HERE / "in.mdpd_bulk_prep"), "-var", "N", str(n), "-var", "neq", "500",
-                        "-log", "none", "-screen", "none"], cwd=work, env=env, check=True)
+        subprocess.run(["mpirun", "-np", "2", "lmp", "-in", str(HERE / "in.mdpd_bulk_prep"), "-var", "N", str(n),
+                        "-var", "neq", str(prep_steps), "-log", "none", "-screen", "none"], cwd=work, env=env,
+                       check=True)
     cmd = ["lmp", "-in", str(HERE / "in.mdpd_bulk"), "-var", "N", str(n), "-var", "nsteps", str(nsteps),
            "-log", "none"]
     if ranks > 1:
@@ -58,16 +60,22 @@ def main(argv=None):
     p.add_argument("--kernel", choices=["warren", "lucy"], default="warren",
                    help="dpdbridge's density kernel (LAMMPS mdpd/rhosum is always Lucy's)")
     p.add_argument("--out", default="peer_lammps.json")
+    p.add_argument("--prep-steps", type=int, default=500,
+                   help="LAMMPS steps that equilibrate each N's liquid before it is timed (default 500; the 1 M "
+                        "liquid takes about 2 s a step on 2 cores)")
+    p.add_argument("--steps", type=int, default=None,
+                   help="timed LAMMPS steps per run (default: 4e6 / N, at least 50)")
     args = p.parse_args(argv)
     work = Path(args.work)
     work.mkdir(exist_ok=True)
     rows = []
     for n in args.particles:
-        nsteps = max(50, int(4e6 / n))  # a few seconds of LAMMPS time per run
+        nsteps = args.steps or max(50, int(4e6 / n))  # a few seconds of LAMMPS time per run
         runs = {}
         for _ in range(args.repeats):
             for ranks in (1, 2):
-                runs.setdefault(f"lammps_np{ranks}", []).append(lammps_rate(args.lammps_venv, work, n, ranks, nsteps))
+                runs.setdefault(f"lammps_np{ranks}", []).append(
+                    lammps_rate(args.lammps_venv, work, n, ranks, nsteps, args.prep_steps))
                 for integ in ("mvv", "shardlow"):
                     r = subprocess.run([sys.executable, "-m", "dpdbridge.commands.cli", "bench", "--particles", str(n),
                                         "--threads", str(ranks), "--integrator", integ, "--kernel", args.kernel,

@@ -146,7 +146,7 @@ SCHEMA = {
                         "shear.target_error, the least, and what each extension adds", positive=True),
         "target_error": Key("float", None, "steps: sample each u until the standard error of its mean lateral force "
                             "(kT/r_c; the F that `dpdbridge analyze` reports: (F_top - F_bottom)/2 along x, "
-                            "conservative on smooth walls, full on particle walls; block-averaged) is at most this, "
+                            "conservative on smooth walls, full on particle walls; block-averaged, from a converged estimate) is at most this, "
                             "shear.sampling steps at a time, up to shear.sampling_max; left out: shear.sampling steps "
                             "at every u", optional=True, positive=True),
         "sampling_max": Key("int", None, "steps, with shear.target_error: the most sampled steps at one u (a "

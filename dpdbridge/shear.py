@@ -462,9 +462,12 @@ class Stages:
         self.sums = {}
         self.lateral = []
 
-    def error(self):
-        """The block-averaged standard error of the stage's mean lateral force so far."""
-        return block_average(np.array(self.lateral)).err
+    def reached(self, target):
+        """Whether the stage's mean lateral force so far has its error bar: a block-averaged
+        standard error at most `target`, from blocks longer than the force's correlation
+        time (a converged estimate: a short series underestimates its error)."""
+        b = block_average(np.array(self.lateral))
+        return bool(b.converged and b.err <= target)
 
     def observables(self):
         nb = self.probe.edges.size - 1

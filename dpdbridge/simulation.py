@@ -267,7 +267,7 @@ class Simulation:
         p = self.protocol
         if p.is_stage_end(step):
             k = p.stage_of(step)
-            if p.can_extend(k) and not self.stages.error() <= p.target_error:
+            if p.can_extend(k) and not self.stages.reached(p.target_error):
                 p.extend(k)              # sample on: the error bar is not reached yet
                 self.walls.drive.attach(self.walls, self.state)   # the pad's velocity: at rest, not moving on
                 return values

@@ -5,7 +5,6 @@ the later stages move on with it, and a resume rebuilds the extensions from the 
 import numpy as np
 import pytest
 
-from analysis import bridge as bridge_analysis
 from dpdbridge import output, scene as scenes, shear, simulation
 
 from test_walls import BRIDGE
@@ -60,9 +59,25 @@ def test_adaptive_stages_stop_at_the_error_bar_or_the_most_and_resume_bit_for_bi
         assert np.array_equal(qa[k][0], qb[k][0]) and np.array_equal(qa[k][1], qb[k][1]), k
     with output.open_run(a) as ha, output.open_run(b) as hb:
         assert np.array_equal(output.read_last_frame(ha)[1], output.read_last_frame(hb)[1])
-    # a target above every error: no stage is extended, and analyze's error bars are within it
-    loose = tmp_path / "loose.h5"
-    simulation.run(scenes.parse(BRIDGE, overrides=ADAPTIVE + ["shear.target_error=1e3"]), loose)
-    assert list(_qs(loose)["qs_samples"][1]) == [10, 10, 10]
-    r = bridge_analysis.analyze(str(loose))
-    assert np.all(np.array(r["F_err"], dtype=float) <= 1e3)
+
+
+def test_a_stage_has_its_error_bar_only_from_a_converged_estimate():
+    """Stages.reached: white noise of 400 samples has a converged block estimate near
+    sigma / 20; 12 samples never do (too few blocks to see the error level off), so a
+    short stage samples on whatever its naive error."""
+    scene = scenes.parse(BRIDGE, overrides=ADAPTIVE + ["shear.target_error=1.0"])
+    stages = shear.Stages(shear.Protocol(scene), None, None, 3.0, 0.2)
+    rng = np.random.default_rng(3)
+    zero = np.zeros(3)
+
+    def add(fx):
+        stages.add({"u": 0.0, "gap": 3.0, "force_top": zero, "force_bottom": zero, "contact_density_bottom": zero,
+                    "contact_density_top": zero, "force_top_conservative": np.array([fx, 0.0, 0.0]),
+                    "force_bottom_conservative": np.array([-fx, 0.0, 0.0])})
+
+    for x in rng.normal(0.0, 2.0, 12):
+        add(x)
+    assert not stages.reached(1e3)
+    for x in rng.normal(0.0, 2.0, 388):
+        add(x)
+    assert stages.reached(0.15) and not stages.reached(0.05)
