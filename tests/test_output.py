@@ -67,6 +67,19 @@ def test_bench_reports_throughput_memory_and_kernel_costs():
     assert all(v > 0 for v in r["ns_per_particle"].values())
 
 
+def test_bench_of_a_scene_sets_it_beside_the_bulk_and_splits_its_time_by_part(tmp_path):
+    from dpdbridge.commands import bench
+    from test_walls import BRIDGE
+
+    path = tmp_path / "bridge.toml"
+    path.write_text(BRIDGE)
+    r = bench.run_scene(path, 1, steps=50, relax=20)
+    assert r["particles"] == r["bulk_particles"] and r["steps"] == 50
+    assert r["particle_steps_per_s"] > 0 and r["bulk_particle_steps_per_s"] > 0 and np.isfinite(r["overhead"])
+    assert sum(r["parts"].values()) == pytest.approx(1.0) and r["parts"]["walls"] > 0
+    assert "the scene costs" in bench.format_scene(r)
+
+
 def _bridge_run(tmp_path):
     """A short sheared bridge with frames every 50 steps: more frames (29) than u-steps (3)."""
     from dpdbridge import scene as scenes, simulation

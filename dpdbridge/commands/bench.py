@@ -1,5 +1,6 @@
 """``dpdbridge bench``: throughput and memory of the periodic bulk liquid, and (--profile)
-the cost of each kernel of the step.
+the cost of each kernel of the step; with --scene, a scene's run against the bulk liquid
+of as many particles, measured in the same process, and its cost by part.
 
 Builds a bulk liquid of the default model at rho = 6.05 with N particles, relaxes it
 briefly, then times repeated chunks of steps and reports the median particle-steps per
@@ -8,10 +9,13 @@ Peak memory is the growth of the process's peak resident set over what it held b
 the system was built (after compilation), per particle.
 """
 
+import cProfile
 import json
 import platform
+import pstats
 import resource
 import time
+from pathlib import Path
 
 import numba
 import numpy as np
@@ -140,6 +144,87 @@ def run(n, threads, kernel="warren", steps=0, integrator="shardlow", chunks=5, r
     return result
 
 
+# the parts of a step, by the module whose Python code calls the compiled kernels (a
+# numba call's time counts to its caller)
+PARTS = {"pair forces, density, integrator": ("kernels", "integrators", "forcefield"),
+         "neighbour list": ("neighbours",), "walls": ("solids", "smooth_walls", "wallfield", "wall_particles"),
+         "pad drive, protocol, contact lines": ("shear", "contact"), "observables": ("observables",),
+         "run loop, guards": ("simulation", "cores")}
+
+
+def _part_of(filename):
+    name = Path(filename).stem
+    for part, modules in PARTS.items():
+        if Path(filename).parent.name == "dpdbridge" and name in modules:
+            return part
+    return "other (numpy, scipy, Python)"
+
+
+def _timed(sim, steps, chunks):
+    per_chunk = max(1, steps // chunks)
+    rates = []
+    for _ in range(chunks):
+        t = time.perf_counter()
+        sim.advance(per_chunk)
+        rates.append(per_chunk / (time.perf_counter() - t))
+    return per_chunk * chunks, rates
+
+
+def run_scene(path, threads, overrides=(), steps=0, chunks=5, relax=100):
+    """A scene's throughput (particle-steps/s of its liquid) beside the bulk liquid of as
+    many particles at rho = 6.05 (same kernel and integrator), interleaved chunk by chunk,
+    and the scene's time by part (cProfile over one more chunk).  The scene starts its
+    sampling after `relax` steps (run.equilibration is set to it), so that sampling
+    steps are in what is timed."""
+    threads = set_threads(threads)
+    scene = scenes.parse(scenes.load_text(path), origin=str(path),
+                         overrides=list(overrides) + [f"run.equilibration={relax}", f"run.threads={threads}"])
+    sim = Simulation(scene)
+    n = sim.n_fluid
+    bulk = Simulation(bench_scene(n, scene["fluid"]["density_kernel"], scene["run"]["integrator"], threads))
+    sim.advance(relax)
+    bulk.advance(relax)
+    if steps <= 0:
+        t = time.perf_counter()
+        sim.advance(10)
+        steps = max(chunks, int(10.0 / ((time.perf_counter() - t) / 10)))
+    steps = -(-steps // (chunks * 10)) * chunks * 10       # whole sampling intervals per chunk
+    r_scene, r_bulk = [], []
+    for _ in range(chunks):
+        r_scene += _timed(sim, steps // chunks, 1)[1]
+        r_bulk += _timed(bulk, steps // chunks, 1)[1]
+    prof = cProfile.Profile()
+    prof.enable()
+    sim.advance(steps // chunks)
+    prof.disable()
+    stats = pstats.Stats(prof)
+    parts, total = {}, 0.0
+    for (filename, _, _), (_, _, tottime, _, _) in stats.stats.items():
+        parts[_part_of(filename)] = parts.get(_part_of(filename), 0.0) + tottime
+        total += tottime
+    scene_rate = float(np.median(r_scene)) * n
+    bulk_rate = float(np.median(r_bulk)) * bulk.state.n
+    return {"scene": str(path), "particles": n, "solid_particles": int(sim.state.n - n),
+            "bulk_particles": int(bulk.state.n), "threads": threads, "steps": steps,
+            "particle_steps_per_s": scene_rate, "bulk_particle_steps_per_s": bulk_rate,
+            "overhead": bulk_rate / scene_rate - 1.0,
+            "chunks": {"scene": [float(x) * n for x in r_scene], "bulk": [float(x) * bulk.state.n for x in r_bulk]},
+            "parts": {k: v / total for k, v in sorted(parts.items(), key=lambda kv: -kv[1])},
+            "effects": sim.effects()}
+
+
+def format_scene(r):
+    lines = [f"{r['scene']}: {r['particles']} liquid particles ({r['solid_particles']} solid), {r['threads']} "
+             f"thread(s): {r['particle_steps_per_s'] / 1e6:.3f} M particle-steps/s; the bulk liquid of "
+             f"{r['bulk_particles']}: {r['bulk_particle_steps_per_s'] / 1e6:.3f} (medians of "
+             f"{len(r['chunks']['scene'])} interleaved chunks of {r['steps'] // len(r['chunks']['scene'])} steps); the scene costs "
+             f"{100 * r['overhead']:+.1f} % per particle-step",
+             "  the scene's time by part (cProfile, one more chunk; a compiled kernel counts to its caller):"]
+    for name, f in r["parts"].items():
+        lines.append(f"  {name:40s} {100 * f:5.1f} %")
+    return "\n".join(lines)
+
+
 def format_result(r):
     lines = [f"{r['particles']} particles, {r['threads']} thread(s), {r['kernel']} kernel, {r['integrator']}: "
             f"{r['particle_steps_per_s'] / 1e6:.3f} M particle-steps/s (median of {len(r['particle_steps_per_s_chunks'])} "
@@ -151,6 +236,10 @@ def format_result(r):
 
 
 def main(args):
+    if args.scene:
+        result = run_scene(args.scene, args.threads, args.set or [], args.steps)
+        print(json.dumps(result, indent=2) if args.json else format_scene(result))
+        return 0
     result = run(args.particles, args.threads, args.kernel, args.steps, args.integrator, profile=args.profile)
     print(json.dumps(result, indent=2) if args.json else format_result(result))
     return 0

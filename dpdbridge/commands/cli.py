@@ -156,6 +156,10 @@ def _workflow_parsers(sub):
     b.add_argument("--integrator", choices=("shardlow", "mvv"), default="shardlow")
     b.add_argument("--steps", type=int, default=0, help="timed steps (default: about 10 s of work)")
     b.add_argument("--profile", action="store_true", help="also time each kernel of the step (ns/particle)")
+    b.add_argument("--scene", default=None, metavar="SCENE.toml",
+                   help="time this scene's run instead, beside the bulk liquid of as many particles, with its "
+                        "time by part (--particles, --kernel, --integrator and --profile are then the scene's)")
+    b.add_argument("--set", action="append", metavar="KEY=VALUE", help="with --scene: override a scene key")
     b.add_argument("--json", action="store_true")
 
 
