@@ -70,7 +70,9 @@ def main(argv=None):
     work.mkdir(exist_ok=True)
     rows = []
     for n in args.particles:
-        nsteps = args.steps or max(50, int(4e6 / n))  # a few seconds of LAMMPS time per run
+        # a few seconds of LAMMPS time per run; dpdbridge's 5 timed chunks at least 8 steps
+        # each, so that every chunk holds list rebuilds as LAMMPS' timing does
+        nsteps = args.steps or max(50, int(4e6 / n))
         runs = {}
         for _ in range(args.repeats):
             for ranks in (1, 2):
@@ -79,7 +81,7 @@ def main(argv=None):
                 for integ in ("mvv", "shardlow"):
                     r = subprocess.run([sys.executable, "-m", "dpdbridge.commands.cli", "bench", "--particles", str(n),
                                         "--threads", str(ranks), "--integrator", integ, "--kernel", args.kernel,
-                                        "--json"],
+                                        "--steps", str(max(nsteps, 40)), "--json"],
                                        check=True, capture_output=True, text=True).stdout
                     runs.setdefault(f"dpdbridge_{integ}_t{ranks}", []).append(json.loads(r)["particle_steps_per_s"])
         med = {k: statistics.median(v) for k, v in runs.items()}
