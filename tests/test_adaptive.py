@@ -42,7 +42,7 @@ def test_the_protocol_moves_later_stages_on_and_rebuilds_its_extensions():
     assert list(q.end) == [800, 1500, 2000] and list(q.extended) == [2, 1, 0]
 
 
-def test_adaptive_stages_stop_at_the_error_bar_or_the_most_and_resume_bit_for_bit(tmp_path):
+def test_stages_that_never_reach_their_error_bar_sample_to_the_most_and_resume_bit_for_bit(tmp_path):
     # a target below any error: every stage samples the most (200 steps, 20 samples)
     tight = scenes.parse(BRIDGE, overrides=ADAPTIVE + ["shear.target_error=1e-6"])
     a, b = tmp_path / "a.h5", tmp_path / "b.h5"
