@@ -27,7 +27,8 @@ on it F(t) and the contact lines of each sample.  This module gives
   and largest |u|), and ``period_small``: twice the mean half-swing among those that stay
   below u1 (the elastic regime, where 2 pi sqrt(M / k1) applies);
 * ``release``: the held bridge over the second half of its hold at u0, the force on the
-  pad against the model's and the statics' F(u0) and the wet lengths' drift: a bridge
+  pad (full, and conservative: without the wall friction's noise) against the model's
+  and the statics' F(u0) and the wet lengths' drift: a bridge
   still spreading when it is let go starts away from the quasi-static state;
 * the damped ODE M u'' = F(u) - c u' from the release, with F(u) from the analytic model
   (``ode_model``), for strip pads under topographic confinement from the strip's exact
@@ -89,6 +90,7 @@ def read(path):
     u_all = series["u"][1].reshape(-1)
     at_u0 = (~after) & (u_all == scene["shear"]["u0"])
     data["hold"] = {"t": (steps[at_u0] - eq0) * dt, "F": series["force_top"][1][at_u0, 0],
+                    "F_conservative": series["force_top_conservative"][1][at_u0, 0],
                     "wet_length": series["wet_length"][1][at_u0]}
     return data, bridge, float(bridge["pad_mass"])
 
@@ -104,9 +106,12 @@ def release_state(hold, u0, model_force, cap):
     if sel.sum() < 8:
         return None
     b = block_average(hold["F"][sel])
+    c = block_average(hold["F_conservative"][sel]) if "F_conservative" in hold else None
     wet = hold["wet_length"][sel]
     drift = [float(np.polyfit(t[sel], wet[:, k], 1)[0] * 100.0) for k in range(2)]
-    return {"duration": float(-t[sel][0]), "force": b.mean, "force_err": b.err, "force_model": model_force(u0),
+    return {"duration": float(-t[sel][0]), "force": b.mean, "force_err": b.err,
+            "force_conservative": None if c is None else c.mean,
+            "force_conservative_err": None if c is None else c.err, "force_model": model_force(u0),
             "force_capillary": None if cap is None else cap(u0),
             "wet_length": [float(x) for x in wet.mean(axis=0)], "wet_drift_per_100tau": drift}
 
@@ -415,8 +420,10 @@ def _release_line(rel):
         return []
     drift = ", ".join(f"{x:+.2g}" for x in rel["wet_drift_per_100tau"])
     wet = ", ".join(f"{x:.3g}" for x in rel["wet_length"])
+    cons = ("" if rel.get("force_conservative") is None else
+            f" (conservative {rel['force_conservative']:.4g} +- {rel['force_conservative_err']:.2g})")
     return [f"held at u0 (last {rel['duration']:.4g} tau before the release): force {rel['force']:.4g} +- "
-            f"{rel['force_err']:.2g}, model F(u0) {rel['force_model']:.4g}, capillary statics "
+            f"{rel['force_err']:.2g}{cons}, model F(u0) {rel['force_model']:.4g}, capillary statics "
             f"{_g(rel['force_capillary'])}; wet lengths (bottom, top) {wet}, drifting {drift} r_c per 100 tau"]
 
 

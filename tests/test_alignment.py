@@ -176,11 +176,11 @@ def test_the_capillary_force_of_a_strip_restores_and_is_odd():
 def test_the_state_at_release_reports_the_held_force_and_the_wet_lengths_drift():
     t = np.arange(-200.0, 0.0, 0.1)
     rng = np.random.default_rng(2)
-    hold = {"t": t, "F": -40.0 + rng.normal(0.0, 5.0, t.size),
+    hold = {"t": t, "F": -40.0 + rng.normal(0.0, 5.0, t.size), "F_conservative": np.full(t.size, -41.0),
             "wet_length": np.stack([np.full(t.size, 38.0), 32.0 + 0.005 * (t - t[0])], axis=1)}
     r = alignment.release_state(hold, 12.0, lambda x: -32.0, None)
     assert r["duration"] == pytest.approx(100.0, abs=0.2)           # the second half of the hold
     assert r["force"] == pytest.approx(-40.0, abs=4 * r["force_err"]) and 0 < r["force_err"] < 1.0
-    assert r["force_model"] == -32.0 and r["force_capillary"] is None
+    assert r["force_model"] == -32.0 and r["force_capillary"] is None and r["force_conservative"] == -41.0
     assert r["wet_drift_per_100tau"] == pytest.approx([0.0, 0.5], abs=1e-9)
     assert alignment.release_state({k: v[:10] for k, v in hold.items()}, 12.0, lambda x: -32.0, None) is None
