@@ -275,47 +275,46 @@ class Simulation:
             values = [summ[o.name] if o.name in summ else v for o, v in zip(self.observables, values)]
         return values
 
-    def restore_protocol(self, h5):
-        """After a resume with adaptive sampling: the stages' extensions from the output (the
-        sample counts of the finished stages and of the unfinished one so far), and the pad
-        put where the extended protocol has it."""
-        p = self.protocol
-        if p is None or p.target_error is None:
-            return
-        done = output.read_observable(h5, "qs_u")[0]
-        finished = output.read_observable(h5, "qs_samples")[1]
-        steps = output.read_observable(h5, "u")[0]
-        after = done[-1] if done.size else 0
-        p.restore_extensions(finished, int(np.count_nonzero((steps > after) & (steps <= self.state.step))))
-        self.walls.drive.attach(self.walls, self.state)
-        self.forcefield.density(self.state, self.neighbours)   # the walls' fields with the pad where it is
-
     def restore_stage(self, h5):
-        """After a resume: re-add the samples of the unfinished stage from the output (a
-        released pad: its position and velocity at the checkpoint)."""
+        """After a resume: re-add the samples of the unfinished stage from the output, rebuild
+        an adaptive protocol's extensions from the stages' sample counts, and put the pad
+        where the protocol has it (a released pad: its position and velocity at the
+        checkpoint).  Reads only what the output holds up to the checkpoint: a run that
+        failed flushed samples past it, which the resumed run writes again."""
         if self.stages is None:
             return
-        drive = self.walls.drive
+        drive, step = self.walls.drive, self.state.step
         if self.walls.pad_body:
             st_x, x = output.read_observable(h5, "pad_position")
             st_v, v = output.read_observable(h5, "pad_velocity")
-            k = int(np.searchsorted(st_x, self.state.step))
-            if k < st_x.size and st_x[k] == self.state.step:
+            k = int(np.searchsorted(st_x, step))
+            if k < st_x.size and st_x[k] == step:
                 drive.restore(x[k], v[k])
                 drive.attach(self.walls, self.state)
                 self.forcefield.density(self.state, self.neighbours)   # the fields of the pad where it is
                 self.walls.measure_pad(self.state, self.neighbours, self.forcefield, self.integrator)
             return
+
+        def upto(name):
+            steps, values = output.read_observable(h5, name)
+            keep = steps <= step
+            return steps[keep], values[keep]
+
         names = shear.STAGE_SERIES
-        steps = output.read_observable(h5, "u")[0]
-        done = output.read_observable(h5, "qs_u")[0]
+        steps = upto("u")[0]
+        done = upto("qs_u")[0]
         after = done[-1] if done.size else 0
-        rows = np.flatnonzero((steps > after) & (steps <= self.state.step))
-        data = {k: output.read_observable(h5, k)[1][rows] for k in names}
+        rows = np.flatnonzero((steps > after) & (steps <= step))
+        data = {k: upto(k)[1][rows] for k in names}
         for r in range(rows.size):
             self.stages.add({k: data[k][r] for k in names})
+        moved = self.protocol.target_error is not None
+        if moved:
+            self.protocol.restore_extensions(upto("qs_samples")[1], rows.size)
         if drive is not None and drive.free_gap is not None:
-            drive.restore(output.read_observable(h5, "qs_pad_z")[1], output.read_observable(h5, "qs_pad_dz")[1])
+            drive.restore(upto("qs_pad_z")[1], upto("qs_pad_dz")[1])
+            moved = True
+        if moved:
             drive.attach(self.walls, self.state)
             self.forcefield.density(self.state, self.neighbours)   # the walls' fields with the pad where it is
 
@@ -405,6 +404,7 @@ def _sharing(share):
 
 
 def _run(scene, path, total_steps, resume, log, on_step, stop, share):
+    asked = total_steps is not None
     if resume:
         with output.open_run(path) as h5:
             step, pos, vel, force, species, tag, ref = output.read_last_frame(h5)
@@ -417,18 +417,15 @@ def _run(scene, path, total_steps, resume, log, on_step, stop, share):
         sim = Simulation(scene, derived, state, list_reference=ref, layout=layout, wall_density=wall_density)
         sim.interrupted = False
         with output.open_run(path) as h5:
-            sim.restore_protocol(h5)
-        limit = total_steps
+            sim.restore_stage(h5)    # before the length: an adaptive protocol's comes from the output
         total_steps = total_steps or sim.total_steps()
         if step >= total_steps:
             log(f"{path} is already at step {step}: nothing to run; {_how_to_go_on(sim, step)}")
             return sim
         out = output.RunFile.reopen(path, [o.name for o in sim.observables], scene["run"]["dt"], step)
-        sim.restore_stage(out.h5)
         log(f"resuming {path} at step {step} of {total_steps}")
     else:
         sim = Simulation(scene)
-        limit = total_steps
         total_steps = total_steps or sim.total_steps()
         series = [(o.name, o.shape(sim), o.dtype, o.labels(sim)) for o in sim.observables]
         extra = {"n_fluid": sim.n_fluid, "solids": sim.layout(), "derived": sim.derived.to_json()}
@@ -440,6 +437,8 @@ def _run(scene, path, total_steps, resume, log, on_step, stop, share):
                                     scene["run"]["integrator"], sim.state.n, sim.box, series,
                                     scene["run"]["dt"], sim.fluid.species, extra=extra)
         out.checkpoint(sim.state, sim.neighbours.ref)
+    # an adaptive protocol grows while it runs, at its stages' ends (sampled steps)
+    grows = not asked and sim.protocol is not None and sim.protocol.target_error is not None
     st = sim.state
     log(f"{st.n} particles, box {' x '.join(f'{x:g}' for x in sim.box)}, dt {scene['run']['dt']:g}, "
         f"{share.threads} thread(s){_sharing(share)}; effects:")
@@ -459,7 +458,7 @@ def _run(scene, path, total_steps, resume, log, on_step, stop, share):
                 raise
             if values is not None:
                 out.record(st.step, values)
-            if limit is None:            # an adaptive protocol grows while it runs
+            if grows and values is not None:
                 total_steps = sim.total_steps()
             stopped = sim.stages is not None and sim.stages.stop_reason is not None
             if st.step % every_ckpt == 0 or st.step == total_steps or stopped:
