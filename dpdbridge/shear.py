@@ -87,15 +87,23 @@ class Protocol:
         self.total = int(s)
         self.nstages = k_last + 1
         # adaptive sampling (shear.target_error): a stage's sampling grows by `chunk` steps
-        # at a time, up to `most`; `extended[k]`: the chunks stage k has been given
+        # at a time, up to `most`
         self.target_error = sh["target_error"] if self.mode == "steps" else None
         self.chunk = sh["sampling"]
         self.most = (sh["sampling_max"] or 8 * self.chunk) if self.target_error else self.chunk
-        self.extended = np.zeros(self.nstages, dtype=np.int64)
 
     def sampling_steps(self, k):
         """The steps stage k samples for (so far, with adaptive sampling)."""
         return int(self.end[k] - self.sample_start[k])
+
+    @property
+    def extended(self):
+        """The chunks each stage has been given beyond its first (adaptive sampling)."""
+        return (self.end - self.sample_start - self.chunk) // self.chunk
+
+    def longest(self):
+        """The protocol's length if every stage from now on samples the most."""
+        return self.total + sum(self.most - self.sampling_steps(k) for k in range(self.nstages))
 
     def can_extend(self, k):
         return self.target_error is not None and self.sampling_steps(k) + self.chunk <= self.most
@@ -109,7 +117,6 @@ class Protocol:
         for a in (self.start, self.move_end, self.sample_start):
             a[k + 1:] += n
         self.total += n
-        self.extended[k] += 1
 
     def restore_extensions(self, finished_samples, current_samples):
         """A resumed run's extensions: `finished_samples` the sample count of each finished

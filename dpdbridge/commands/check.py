@@ -24,7 +24,7 @@ def describe(scene):
     length = f"{steps:,} steps" + (" (the shear protocol's length)" if steps != run["steps"] else "")
     if scene["geometry"]["kind"] == "bridge" and sh["target_error"] is not None:
         p = Protocol(scene)
-        most = p.total + p.nstages * (p.most - p.chunk)
+        most = p.longest()
         if run["steps"] is not None:
             most = min(most, run["steps"])
         knobs.append(f"shear.target_error = {sh['target_error']:g} (each u sampled {p.chunk} to {p.most} steps)")
