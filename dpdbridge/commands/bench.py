@@ -103,6 +103,13 @@ def kernel_profile(sim, repeats=10):
     return out
 
 
+def _steps_per_s(sim, steps):
+    """Steps per second of `steps` steps of sim (one timed chunk)."""
+    t = time.perf_counter()
+    sim.advance(steps)
+    return steps / (time.perf_counter() - t)
+
+
 def run(n, threads, kernel="warren", steps=0, integrator="shardlow", chunks=5, relax=50, profile=False):
     threads = set_threads(threads)
     warm = Simulation(bench_scene(500, kernel, integrator, threads))
@@ -112,17 +119,10 @@ def run(n, threads, kernel="warren", steps=0, integrator="shardlow", chunks=5, r
     n = sim.state.n
     sim.advance(relax)
     if steps <= 0:
-        t = time.perf_counter()
-        sim.advance(5)
-        per_step = (time.perf_counter() - t) / 5
-        steps = max(chunks, int(10.0 / per_step))
+        steps = max(chunks, int(10.0 * _steps_per_s(sim, 5)))
     per_chunk = max(1, steps // chunks)
-    rates = []
     builds0 = sim.neighbours.builds
-    for _ in range(chunks):
-        t = time.perf_counter()
-        sim.advance(per_chunk)
-        rates.append(n * per_chunk / (time.perf_counter() - t))
+    rates = [n * _steps_per_s(sim, per_chunk) for _ in range(chunks)]
     peak = _peak_rss_bytes()
     result = {
         "particles": n,
@@ -153,21 +153,12 @@ PARTS = {"pair forces, density, integrator": ("kernels", "integrators", "forcefi
 
 
 def _part_of(filename):
-    name = Path(filename).stem
-    for part, modules in PARTS.items():
-        if Path(filename).parent.name == "dpdbridge" and name in modules:
-            return part
+    path = Path(filename)
+    if path.parent.name == "dpdbridge":
+        for part, modules in PARTS.items():
+            if path.stem in modules:
+                return part
     return "other (numpy, scipy, Python)"
-
-
-def _timed(sim, steps, chunks):
-    per_chunk = max(1, steps // chunks)
-    rates = []
-    for _ in range(chunks):
-        t = time.perf_counter()
-        sim.advance(per_chunk)
-        rates.append(per_chunk / (time.perf_counter() - t))
-    return per_chunk * chunks, rates
 
 
 def run_scene(path, threads, overrides=(), steps=0, chunks=5, relax=100):
@@ -185,14 +176,12 @@ def run_scene(path, threads, overrides=(), steps=0, chunks=5, relax=100):
     sim.advance(relax)
     bulk.advance(relax)
     if steps <= 0:
-        t = time.perf_counter()
-        sim.advance(10)
-        steps = max(chunks, int(10.0 / ((time.perf_counter() - t) / 10)))
+        steps = max(chunks, int(10.0 * _steps_per_s(sim, 10)))
     steps = -(-steps // (chunks * 10)) * chunks * 10       # whole sampling intervals per chunk
     r_scene, r_bulk = [], []
     for _ in range(chunks):
-        r_scene += _timed(sim, steps // chunks, 1)[1]
-        r_bulk += _timed(bulk, steps // chunks, 1)[1]
+        r_scene.append(_steps_per_s(sim, steps // chunks))
+        r_bulk.append(_steps_per_s(bulk, steps // chunks))
     prof = cProfile.Profile()
     prof.enable()
     sim.advance(steps // chunks)
@@ -200,7 +189,8 @@ def run_scene(path, threads, overrides=(), steps=0, chunks=5, relax=100):
     stats = pstats.Stats(prof)
     parts, total = {}, 0.0
     for (filename, _, _), (_, _, tottime, _, _) in stats.stats.items():
-        parts[_part_of(filename)] = parts.get(_part_of(filename), 0.0) + tottime
+        part = _part_of(filename)
+        parts[part] = parts.get(part, 0.0) + tottime
         total += tottime
     scene_rate = float(np.median(r_scene)) * n
     bulk_rate = float(np.median(r_bulk)) * bulk.state.n
