@@ -106,12 +106,11 @@ def release_state(hold, u0, model_force, cap):
     if sel.sum() < 8:
         return None
     b = block_average(hold["F"][sel])
-    c = block_average(hold["F_conservative"][sel]) if "F_conservative" in hold else None
+    c = block_average(hold["F_conservative"][sel])
     wet = hold["wet_length"][sel]
     drift = [float(np.polyfit(t[sel], wet[:, k], 1)[0] * 100.0) for k in range(2)]
     return {"duration": float(-t[sel][0]), "force": b.mean, "force_err": b.err,
-            "force_conservative": None if c is None else c.mean,
-            "force_conservative_err": None if c is None else c.err, "force_model": model_force(u0),
+            "force_conservative": c.mean, "force_conservative_err": c.err, "force_model": model_force(u0),
             "force_capillary": None if cap is None else cap(u0),
             "wet_length": [float(x) for x in wet.mean(axis=0)], "wet_drift_per_100tau": drift}
 
@@ -372,18 +371,16 @@ def analyze(path, discard=0, quasi_static=None):
                 "acceleration_depinned_capillary": None,
                 # the fluid's force on the pad there, over M: what the fitted acceleration
                 # should equal (Newton), and what shows drag and dynamics against the statics
-                "force_depinned_over_mass": None, "force_depinned_over_mass_err": None})
-    if end_dep >= 8:
-        b = block_average(F[:end_dep])
-        res["force_depinned_over_mass"], res["force_depinned_over_mass_err"] = b.mean / mass, b.err / mass
+                "force_depinned_over_mass": None, "force_depinned_over_mass_err": None,
+                "force_constant_over_mass": None, "force_constant_over_mass_err": None})
     # the capillary pull alone over the constant-force part: the conservative force on the
     # pad (field forces and reflections), without the friction and the pair drag whose
     # noise buries the full force's mean; the statics and F3 predict this one
-    Fc = data["force_top_conservative"][:, 0]
-    res["force_constant_over_mass"] = res["force_constant_over_mass_err"] = None
-    if end3 >= 8:
-        b = block_average(Fc[:end3])
-        res["force_constant_over_mass"], res["force_constant_over_mass_err"] = b.mean / mass, b.err / mass
+    for key, force, n in (("force_depinned_over_mass", F, end_dep),
+                          ("force_constant_over_mass", data["force_top_conservative"][:, 0], end3)):
+        if n >= 8:
+            b = block_average(force[:n])
+            res[key], res[key + "_err"] = b.mean / mass, b.err / mass
     if cap is not None:
         if end_dep >= 8:
             res["acceleration_depinned_capillary"] = float(np.mean([cap(x) for x in u[:end_dep]]) / mass)
@@ -420,10 +417,9 @@ def _release_line(rel):
         return []
     drift = ", ".join(f"{x:+.2g}" for x in rel["wet_drift_per_100tau"])
     wet = ", ".join(f"{x:.3g}" for x in rel["wet_length"])
-    cons = ("" if rel.get("force_conservative") is None else
-            f" (conservative {rel['force_conservative']:.4g} +- {rel['force_conservative_err']:.2g})")
     return [f"held at u0 (last {rel['duration']:.4g} tau before the release): force {rel['force']:.4g} +- "
-            f"{rel['force_err']:.2g}{cons}, model F(u0) {rel['force_model']:.4g}, capillary statics "
+            f"{rel['force_err']:.2g} (conservative {rel['force_conservative']:.4g} +- "
+            f"{rel['force_conservative_err']:.2g}), model F(u0) {rel['force_model']:.4g}, capillary statics "
             f"{_g(rel['force_capillary'])}; wet lengths (bottom, top) {wet}, drifting {drift} r_c per 100 tau"]
 
 
