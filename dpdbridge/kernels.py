@@ -113,7 +113,7 @@ def _by_colour(kernel, nl, *args):
 
 @njit(cache=True, parallel=True, fastmath=FASTMATH)
 def _density_colour(slabs, rows, pos, box, half, r_d, kernel, rho):
-    slab_start, members, row_start, row_end, index = rows
+    slab_start, members, row_start, row_mid, row_end, index = rows
     rd2 = r_d * r_d
     inv_rd = 1.0 / r_d
     for t in prange(slabs.shape[0]):
@@ -121,7 +121,7 @@ def _density_colour(slabs, rows, pos, box, half, r_d, kernel, rho):
         for m in range(slab_start[s], slab_start[s + 1]):
             i = members[m]
             rho_i = 0.0
-            for k in range(row_start[m], row_end[m]):
+            for k in range(row_start[m], row_mid[m]):  # the pairs within r_d + skin
                 j = index[k]
                 q = _closeness(pos, i, j, box, half, rd2, inv_rd)
                 if q > 0.0:
@@ -136,6 +136,8 @@ def _density_colour(slabs, rows, pos, box, half, r_d, kernel, rho):
 
 def local_density(pos, nl, box, half, r_d, kernel, rho):
     """rho[i] = sum_j W(|r_ij|), the many-body density pass.  Writes into rho [n]."""
+    if r_d > nl.r_inner:
+        raise ValueError(f"the neighbour list's inner range {nl.r_inner:g} is shorter than r_d = {r_d:g}")
     rho[:] = 0.0
     _by_colour(_density_colour, nl, pos, box, half, r_d, kernel, rho)
     rho *= 15.0 / (2.0 * math.pi * r_d ** 3) if kernel == WARREN else 105.0 / (16.0 * math.pi * r_d ** 3)
@@ -167,7 +169,7 @@ def _pair_scalar(pos, vel, species, tag, i, j, box, half, A, rc2, inv_rc, rho, B
 @njit(cache=True, parallel=True, fastmath=FASTMATH)
 def _pair_colour(slabs, rows, pos, vel, species, tag, box, half, A, r_c, rho, B, r_d, thermo, key, step,
                  force, virial, wall_from, wall_cons, wall_therm):
-    slab_start, members, row_start, row_end, index = rows
+    slab_start, members, row_start, row_mid, row_end, index = rows
     rc2 = r_c * r_c
     inv_rc = 1.0 / r_c
     inv_rd = 1.0 / r_d
@@ -257,7 +259,7 @@ def potential_energy(pos, species, rows, box, half, A, r_c, rho, B, r_d):
     rho is None for plain DPD; rows: a neighbours.Rows.  A sum with no scatter, so no
     colours: each row adds up into its own slot, in parallel, and the slots are summed in order.
     """
-    slab_start, members, row_start, row_end, index = rows
+    slab_start, members, row_start, row_mid, row_end, index = rows
     n = pos.shape[0]
     rc2 = r_c * r_c
     inv_rc = 1.0 / r_c
@@ -283,7 +285,7 @@ def potential_energy(pos, species, rows, box, half, A, r_c, rho, B, r_d):
 @njit(cache=True, parallel=True, fastmath=FASTMATH)
 def _sweep_colour(slabs, rows, pos, vel, tag, box, half, r_c, gamma, kT, dt, key, step, virial, solid_from,
                   wall_impulse):
-    slab_start, members, row_start, row_end, index = rows
+    slab_start, members, row_start, row_mid, row_end, index = rows
     rc2 = r_c * r_c
     inv_rc = 1.0 / r_c
     for t in prange(slabs.shape[0]):

@@ -2,10 +2,13 @@
 an order that lets every kernel add a pair to both its particles without a race.
 
 The list's *slabs* are the x-columns of the cell grid (each at least r_c + skin wide).
-Particle i of slab s lists the particles j within r_c + skin that are in slab s with
-j > i, or in slab s + 1 (wrapping around a periodic x): every pair once, in the row of
-one of its two particles.  Rows are stored slab by slab, in increasing particle index
-within a slab (`Rows`).
+Particle i of slab s lists the particles j within r_c + skin that are in its own cell
+with j > i, in the 4 cells of its own x-column that lie ahead of its cell (+z, and the
+three at +y), or in the 9 cells of slab s + 1 (wrapping around a periodic x): every
+pair once, in the row of one of its two particles.  Rows are stored slab by slab, in
+increasing particle index within a slab (`Rows`).  Each row holds first the pairs
+within r_inner + skin (r_inner: the many-body density's range r_d), then the others, so
+that the density pass reads only the front of each row.
 
 A kernel goes through the rows and adds each pair's contribution to both i and j.  The
 rows of slab s touch the particles of slabs s and s + 1 only, so slabs two apart touch
@@ -18,8 +21,8 @@ colouring holds between builds.  The sums do round according to the list's exact
 (skin pairs and slabs included), so a resumed run rebuilds its list from the positions of
 the last build (stored with each checkpoint) rather than from the current ones.
 
-Cost is linear in N: one counting sort into cells, then a scan of 18 cells per particle
-(the 9 of its own x-column, for j > i, and the 9 of the next).  The list is rebuilt when
+Cost is linear in N: one counting sort into cells, then a scan of 14 cells per particle
+(half the 27 around it, and its own).  The list is rebuilt when
 some particle has moved by more than half the skin since the last build (the usual Verlet
 criterion), so every pair within the cutoff is always in it.
 """
@@ -31,7 +34,7 @@ from numba import njit, prange
 
 from .kernels import FASTMATH
 
-Rows = namedtuple("Rows", "slab_start members row_start row_end index")
+Rows = namedtuple("Rows", "slab_start members row_start row_mid row_end index")
 Rows.__doc__ = """The half list's arrays as the kernels take them (numba reads a named tuple).
 
 slab_start [nslab + 1], members [n]: the particles of slab s are
@@ -39,6 +42,8 @@ slab_start [nslab + 1], members [n]: the particles of slab s are
 row_start, row_end [n]: the row of members[m] is index[row_start[m]:row_end[m]] (int32
     particle indices, in the order of the cells scanned); rows of one slab are
     consecutive, with room left between slabs
+row_mid [n]: index[row_start[m]:row_mid[m]] are the row's pairs within r_inner + skin at
+    the build, the rest lie beyond it
 """
 
 
@@ -90,37 +95,42 @@ def _neighbour_cell(c0, d, ncell, periodic):
     return c
 
 
+# the cells a particle's row scans, as (dx, dy, dz) offsets of its own cell: the cell
+# itself (for j > i), the 4 of its own x-column ahead of it and the 9 of the next column
+STENCIL = ((0, 0, 0), (0, 0, 1), (0, 1, -1), (0, 1, 0), (0, 1, 1)) + tuple(
+    (1, dy, dz) for dy in (-1, 0, 1) for dz in (-1, 0, 1))
+
+
 @njit(cache=True)
-def _stencils(ncell, periodic):
-    """For each cell, the 18 cells its particles' rows scan, in increasing index order
-    (-1: none): the 9 of its own x-column and the 9 of the next one."""
+def _stencils(ncell, periodic, offsets):
+    """For each cell, the cells its particles' rows scan (offsets, e.g. STENCIL), in
+    increasing index order, -1 where a cell lies outside a non-periodic box."""
     nc = ncell[0] * ncell[1] * ncell[2]
-    st = np.full((nc, 18), -1, dtype=np.int64)
+    st = np.full((nc, offsets.shape[0]), -1, dtype=np.int64)
     for cx0 in range(ncell[0]):
         for cy0 in range(ncell[1]):
             for cz0 in range(ncell[2]):
                 c0 = (cx0 * ncell[1] + cy0) * ncell[2] + cz0
                 k = 0
-                for dx in range(2):
-                    cx = _neighbour_cell(cx0, dx, ncell[0], periodic[0])
-                    for dy in range(-1, 2):
-                        cy = _neighbour_cell(cy0, dy, ncell[1], periodic[1])
-                        for dz in range(-1, 2):
-                            cz = _neighbour_cell(cz0, dz, ncell[2], periodic[2])
-                            if cx >= 0 and cy >= 0 and cz >= 0:
-                                st[c0, k] = (cx * ncell[1] + cy) * ncell[2] + cz
-                                k += 1
+                for o in range(offsets.shape[0]):
+                    cx = _neighbour_cell(cx0, offsets[o, 0], ncell[0], periodic[0])
+                    cy = _neighbour_cell(cy0, offsets[o, 1], ncell[1], periodic[1])
+                    cz = _neighbour_cell(cz0, offsets[o, 2], ncell[2], periodic[2])
+                    if cx >= 0 and cy >= 0 and cz >= 0:
+                        st[c0, k] = (cx * ncell[1] + cy) * ncell[2] + cz
+                        k += 1
                 st[c0, :k].sort()
     return st
 
 
 @njit(cache=True, parallel=True, fastmath=FASTMATH)
-def _scan(pos, box, half, cell_of, column_cells, stencil, cell_start, cell_members, slab_start, members, segment,
-          rlist2, solid_from, row_start, row_end, index):
+def _scan(pos, box, half, cell_of, stencil, cell_start, cell_members, slab_start, members, segment,
+          rlist2, rinner2, solid_from, row_start, row_mid, row_end, index):
     """Write the rows of slab s into its segment index[segment[s]:segment[s + 1]] (see Rows);
     returns the entries each slab needs [nslab]: more than its segment is an overflow, the
-    entries past the segment's end unwritten.  column_cells: cells per x-column (ny nz).
-    solid_from: None, or the first wall particle: two wall particles are never paired."""
+    entries past the segment's end unwritten.  rinner2: (r_inner + skin)^2, the pairs
+    within it first in each row.  solid_from: None, or the first wall particle: two wall
+    particles are never paired."""
     n = pos.shape[0]
     nslab = slab_start.shape[0] - 1
     # positions in cell order, so that the scan of a cell reads memory in sequence
@@ -130,10 +140,16 @@ def _scan(pos, box, half, cell_of, column_cells, stencil, cell_start, cell_membe
         spos[q, 0] = pos[j, 0]
         spos[q, 1] = pos[j, 1]
         spos[q, 2] = pos[j, 2]
+    # a row's outer pairs wait in a buffer while its inner ones are written: it holds at
+    # most every particle of the cells scanned
+    most = 0
+    for c in range(cell_start.shape[0] - 1):
+        most = max(most, cell_start[c + 1] - cell_start[c])
     need = np.empty(nslab, dtype=np.int64)
     for s in prange(nslab):
         k = segment[s]
         end = segment[s + 1]
+        outer = np.empty(most * stencil.shape[1] + 1, dtype=np.int32)
         for m in range(slab_start[s], slab_start[s + 1]):
             i = members[m]
             xi = pos[i, 0]
@@ -141,12 +157,13 @@ def _scan(pos, box, half, cell_of, column_cells, stencil, cell_start, cell_membe
             zi = pos[i, 2]
             ci = cell_of[i]
             row_start[m] = k
+            nout = 0
             for t in range(stencil.shape[1]):
                 c = stencil[ci, t]
                 if c < 0:
                     continue
-                # within its own slab a pair belongs to the row of its lower index
-                low = i if c // column_cells == ci // column_cells else -1
+                # in its own cell a pair belongs to the row of its lower index
+                low = i if c == ci else -1
                 for q in range(cell_start[c], cell_start[c + 1]):
                     dx = xi - spos[q, 0]
                     dy = yi - spos[q, 1]
@@ -163,15 +180,24 @@ def _scan(pos, box, half, cell_of, column_cells, stencil, cell_start, cell_membe
                         dz -= box[2]
                     elif dz < -half[2]:
                         dz += box[2]
-                    # branch-free append: the slot is written whatever the test says
+                    # branch-free append: the slots are written whatever the tests say
                     # and kept only if the pair is in range
                     j = cell_members[q]
                     if k < end:
                         index[k] = j
-                    keep = (dx * dx + dy * dy + dz * dz < rlist2) & (j > low)
+                    outer[nout] = j
+                    r2 = dx * dx + dy * dy + dz * dz
+                    keep = (r2 < rlist2) & (j > low)
                     if solid_from is not None:
                         keep &= (i < solid_from) | (j < solid_from)
-                    k += keep
+                    inner = r2 < rinner2
+                    k += keep & inner
+                    nout += keep & (not inner)
+            row_mid[m] = k
+            for t in range(nout):
+                if k < end:
+                    index[k] = outer[t]
+                k += 1
             row_end[m] = k
         need[s] = k - segment[s]
     return need
@@ -233,10 +259,14 @@ class NeighbourList:
     skin : float, extra range; the list stays valid until a particle moves skin/2
     solid_from : index of the first wall particle (walls stored after the fluid), or None:
         pairs of two wall particles are left out
+    r_inner : the many-body density's range r_d, or None (r_cut): the pairs within
+        r_inner + skin come first in each row (Rows.row_mid), the density pass reads those
     """
 
-    def __init__(self, box, periodic, r_cut, skin, solid_from=None):
+    def __init__(self, box, periodic, r_cut, skin, solid_from=None, r_inner=None):
         self.solid_from = solid_from
+        self.r_inner = float(r_cut if r_inner is None else min(r_inner, r_cut))
+        self.r_inner2 = (self.r_inner + skin) ** 2
         self.box = np.asarray(box, dtype=np.float64)
         self.periodic = np.asarray(periodic, dtype=np.bool_)
         self.half = np.where(self.periodic, 0.5 * self.box, np.inf)
@@ -245,7 +275,7 @@ class NeighbourList:
         self.half_skin2 = (0.5 * skin) ** 2
         self.ncell = cell_grid(self.box, self.r_list, self.periodic)
         self.column_cells = int(self.ncell[1] * self.ncell[2])
-        self.stencil = _stencils(self.ncell, self.periodic)
+        self.stencil = _stencils(self.ncell, self.periodic, np.array(STENCIL, dtype=np.int64))
         self.colours = slab_colours(int(self.ncell[0]), bool(self.periodic[0]))
         self.rows = None
         self.index = None
@@ -261,22 +291,22 @@ class NeighbourList:
         if self.rows is None or self.rows.row_start.shape[0] != n:
             # 30 % more entries than the pairs of a uniform liquid; grown on overflow
             self.per_particle = 1.3 * self._mean_row(n) / 2
-            row_start, row_end = np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int64)
+            row_start, row_mid, row_end = (np.empty(n, dtype=np.int64) for _ in range(3))
         else:
-            row_start, row_end = self.rows.row_start, self.rows.row_end
+            row_start, row_mid, row_end = self.rows.row_start, self.rows.row_mid, self.rows.row_end
         per_slab = np.diff(slab_start)
         while True:
             capacity = (self.per_particle * per_slab).astype(np.int64) + 8
             segment = np.concatenate([[0], np.cumsum(capacity)])
             if self.index is None or self.index.shape[0] < segment[-1]:
                 self.index = np.empty(segment[-1], dtype=np.int32)
-            need = _scan(pos, self.box, self.half, cell_of, self.column_cells, self.stencil, cell_start, cell_members,
-                         slab_start, members, segment, self.r_list ** 2, self.solid_from, row_start, row_end,
-                         self.index)
+            need = _scan(pos, self.box, self.half, cell_of, self.stencil, cell_start, cell_members, slab_start,
+                         members, segment, self.r_list ** 2, self.r_inner2, self.solid_from, row_start, row_mid,
+                         row_end, self.index)
             if np.all(need <= capacity):
                 break
             self.per_particle = 1.125 * float(np.max(need / np.maximum(per_slab, 1)))
-        self.rows = Rows(slab_start, members, row_start, row_end, self.index)
+        self.rows = Rows(slab_start, members, row_start, row_mid, row_end, self.index)
         self.ref = np.array(pos, copy=True)
         self.builds += 1
 

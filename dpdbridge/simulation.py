@@ -110,7 +110,8 @@ class Simulation:
             self.walls = self._make_walls(bodies, state, wall_density)
         self.forcefield = ForceField(self.fluid, self.box, self.periodic, run["seed"], walls=self.walls)
         self.neighbours = NeighbourList(self.box, self.periodic, self.fluid.r_c, run["skin"],
-                                        solid_from=None if self.walls is None else self.walls.solid_from)
+                                        solid_from=None if self.walls is None else self.walls.solid_from,
+                                        r_inner=self.fluid.r_d if self.fluid.many_body else None)
         self.integrator = make_integrator(run["integrator"], self.forcefield, run["dt"], run["lambda"])
         self.observables = make_observables(scene)
         self.protocol = None

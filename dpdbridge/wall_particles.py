@@ -59,7 +59,7 @@ def liquid_sample(fluid, density, period, seed, dt, skin, steps=SAMPLE_STEPS):
     st = State(pos=np.ascontiguousarray(pos), vel=np.ascontiguousarray(vel), species=np.zeros(n, dtype=np.int64),
                tag=np.arange(n, dtype=np.int64))
     ff = ForceField(fluid, box, periodic, seed)
-    nl = NeighbourList(box, periodic, fluid.r_c, skin)
+    nl = NeighbourList(box, periodic, fluid.r_c, skin, r_inner=fluid.r_d if fluid.many_body else None)
     integrator = Shardlow(ff, min(dt, 0.01))
     nl.update(st.pos)
     integrator.initial_forces(st, nl)
@@ -72,7 +72,7 @@ def static_density(walls, fluid, box, periodic, skin):
     """The wall-wall part of each wall particle's local density: walls [m, 3] the wall
     particles' positions; returns [m]."""
     walls = np.ascontiguousarray(walls)
-    nl = NeighbourList(box, periodic, fluid.r_c, skin)
+    nl = NeighbourList(box, periodic, fluid.r_c, skin, r_inner=fluid.r_d)
     nl.build(walls)
     half = np.where(periodic, 0.5 * np.asarray(box), np.inf)
     rho = np.empty(walls.shape[0])

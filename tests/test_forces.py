@@ -24,7 +24,7 @@ def pair_state(r, direction=(1.0, 2.0, -0.5), v_rel=(0.0, 0.0, 0.0)):
 
 def forces(fluid, st, thermo=None, seed=5):
     ff = ForceField(fluid, BOX, [True] * 3, seed)
-    nl = NeighbourList(BOX, [True] * 3, fluid.r_c, 0.3)
+    nl = NeighbourList(BOX, [True] * 3, fluid.r_c, 0.3, r_inner=fluid.r_d)
     nl.build(st.pos)
     ff.compute(st, nl, thermo=thermo)
     return st.force
@@ -199,7 +199,7 @@ def test_the_list_holds_every_pair_once_and_colours_are_disjoint(box_x):
     rng = np.random.default_rng(8)
     n = int(6 * box.prod())
     pos0 = rng.random((n, 3)) * box
-    nl = NeighbourList(box, [True] * 3, 1.0, 0.3)
+    nl = NeighbourList(box, [True] * 3, 1.0, 0.3, r_inner=0.6)
     nl.build(pos0)
     step = rng.normal(size=(n, 3))
     step *= 0.15 * rng.random((n, 1)) / np.linalg.norm(step, axis=1, keepdims=True)
@@ -211,6 +211,7 @@ def test_the_list_holds_every_pair_once_and_colours_are_disjoint(box_x):
 
     r = nl.rows
     visited = []
+    inner = []  # the pairs in the rows' front parts (row_start:row_mid) closer than r_inner
     for slabs in nl.colours:
         touched = []
         for s in slabs:
@@ -218,10 +219,13 @@ def test_the_list_holds_every_pair_once_and_colours_are_disjoint(box_x):
             for m in range(r.slab_start[s], r.slab_start[s + 1]):
                 i = r.members[m]
                 mine.add(i)
-                for j in r.index[r.row_start[m]:r.row_end[m]]:
+                for k in range(r.row_start[m], r.row_end[m]):
+                    j = r.index[k]
                     if sep(i, j) < 1.0:
                         visited.append((min(i, j), max(i, j)))
                         mine.add(int(j))
+                    if sep(i, j) < 0.6 and k < r.row_mid[m]:
+                        inner.append((min(i, j), max(i, j)))
             touched.append(mine)
         for a in range(len(touched)):
             for b in range(a + 1, len(touched)):
@@ -231,6 +235,9 @@ def test_the_list_holds_every_pair_once_and_colours_are_disjoint(box_x):
     close = np.argwhere(np.triu((d ** 2).sum(-1) < 1.0, k=1))
     assert len(visited) == len(set(visited)), "a pair is listed twice"
     assert set(visited) == {(int(i), int(j)) for i, j in close}
+    closer = np.argwhere(np.triu((d ** 2).sum(-1) < 0.36, k=1))
+    assert set(inner) == {(int(i), int(j)) for i, j in closer}, "a pair within r_inner is not in its row's front"
+    assert (r.row_mid - r.row_start).sum() < 0.5 * (r.row_end - r.row_start).sum(), "the fronts hold far pairs"
 
 
 def reference_pairs(pos, box, r_c, solid_from):
@@ -298,7 +305,7 @@ def test_half_list_kernels_agree_with_a_brute_force_sum(box_x, walls, kernel):
     fluid = Fluid(A=np.array([[-40.0, -30.0], [-30.0, -20.0]]), kernel=kernel)
     solid_from = n - 400 if walls else n
     ff = ForceField(fluid, box, [True] * 3, 3)
-    nl = NeighbourList(box, [True] * 3, fluid.r_c, 0.3, solid_from=solid_from if walls else None)
+    nl = NeighbourList(box, [True] * 3, fluid.r_c, 0.3, solid_from=solid_from if walls else None, r_inner=fluid.r_d)
     nl.build(st.pos)
     thermo = np.array([4.5, 3.0, 10.0])
     rho, f_cons, f_all, virial, energy, w_cons, w_therm = reference_model(st, box, fluid, thermo, ff.key, solid_from)
