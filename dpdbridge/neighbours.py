@@ -103,33 +103,47 @@ STENCIL = ((0, 0, 0), (0, 0, 1), (0, 1, -1), (0, 1, 0), (0, 1, 1)) + tuple(
 
 @njit(cache=True)
 def _stencils(ncell, periodic, offsets):
-    """For each cell, the cells its particles' rows scan (offsets, e.g. STENCIL), in
-    increasing index order, -1 where a cell lies outside a non-periodic box."""
+    """(cells [nc, k], image [nc, k, 3]): for each cell, the cells its particles' rows scan
+    (offsets, e.g. STENCIL), in increasing index order, -1 where a cell lies outside a
+    non-periodic box; and the periodic image each lies in (-1, 0, +1 along each axis: a
+    neighbour's coordinates plus image x box are its position next to the cell)."""
     nc = ncell[0] * ncell[1] * ncell[2]
     st = np.full((nc, offsets.shape[0]), -1, dtype=np.int64)
+    image = np.zeros((nc, offsets.shape[0], 3), dtype=np.int8)
+    c0s = np.empty(3, dtype=np.int64)
+    cs = np.empty(3, dtype=np.int64)
+    im = np.empty((offsets.shape[0], 3), dtype=np.int8)
     for cx0 in range(ncell[0]):
         for cy0 in range(ncell[1]):
             for cz0 in range(ncell[2]):
                 c0 = (cx0 * ncell[1] + cy0) * ncell[2] + cz0
+                c0s[0], c0s[1], c0s[2] = cx0, cy0, cz0
                 k = 0
                 for o in range(offsets.shape[0]):
-                    cx = _neighbour_cell(cx0, offsets[o, 0], ncell[0], periodic[0])
-                    cy = _neighbour_cell(cy0, offsets[o, 1], ncell[1], periodic[1])
-                    cz = _neighbour_cell(cz0, offsets[o, 2], ncell[2], periodic[2])
-                    if cx >= 0 and cy >= 0 and cz >= 0:
-                        st[c0, k] = (cx * ncell[1] + cy) * ncell[2] + cz
+                    inside = True
+                    for d in range(3):
+                        cs[d] = _neighbour_cell(c0s[d], offsets[o, d], ncell[d], periodic[d])
+                        inside &= cs[d] >= 0
+                        c = c0s[d] + offsets[o, d]
+                        im[k, d] = -1 if c < 0 else (1 if c >= ncell[d] else 0)
+                    if inside:
+                        st[c0, k] = (cs[0] * ncell[1] + cs[1]) * ncell[2] + cs[2]
                         k += 1
-                st[c0, :k].sort()
-    return st
+                order = np.argsort(st[c0, :k])
+                for t in range(k):
+                    image[c0, t] = im[order[t]]
+                st[c0, :k] = st[c0, :k][order]
+    return st, image
 
 
 @njit(cache=True, parallel=True, fastmath=FASTMATH)
-def _scan(pos, box, half, cell_of, stencil, cell_start, cell_members, slab_start, members, segment,
+def _scan(pos, box, cell_of, stencil, image, cell_start, cell_members, slab_start, members, segment,
           rlist2, rinner2, solid_from, row_start, row_mid, row_end, index):
     """Write the rows of slab s into its segment index[segment[s]:segment[s + 1]] (see Rows);
     returns the entries each slab needs [nslab]: more than its segment is an overflow, the
-    entries past the segment's end unwritten.  rinner2: (r_inner + skin)^2, the pairs
-    within it first in each row.  solid_from: None, or the first wall particle: two wall
+    entries past the segment's end unwritten.  stencil, image: from _stencils (positions
+    along periodic axes in [0, L)).  rinner2: (r_inner + skin)^2, the pairs within it
+    first in each row.  solid_from: None, or the first wall particle: two wall
     particles are never paired."""
     n = pos.shape[0]
     nslab = slab_start.shape[0] - 1
@@ -152,9 +166,6 @@ def _scan(pos, box, half, cell_of, stencil, cell_start, cell_members, slab_start
         outer = np.empty(most * stencil.shape[1] + 1, dtype=np.int32)
         for m in range(slab_start[s], slab_start[s + 1]):
             i = members[m]
-            xi = pos[i, 0]
-            yi = pos[i, 1]
-            zi = pos[i, 2]
             ci = cell_of[i]
             row_start[m] = k
             nout = 0
@@ -162,24 +173,16 @@ def _scan(pos, box, half, cell_of, stencil, cell_start, cell_members, slab_start
                 c = stencil[ci, t]
                 if c < 0:
                     continue
+                # i's position seen from the image of cell c next to its own
+                xi = pos[i, 0] - image[ci, t, 0] * box[0]
+                yi = pos[i, 1] - image[ci, t, 1] * box[1]
+                zi = pos[i, 2] - image[ci, t, 2] * box[2]
                 # in its own cell a pair belongs to the row of its lower index
                 low = i if c == ci else -1
                 for q in range(cell_start[c], cell_start[c + 1]):
                     dx = xi - spos[q, 0]
                     dy = yi - spos[q, 1]
                     dz = zi - spos[q, 2]
-                    if dx > half[0]:
-                        dx -= box[0]
-                    elif dx < -half[0]:
-                        dx += box[0]
-                    if dy > half[1]:
-                        dy -= box[1]
-                    elif dy < -half[1]:
-                        dy += box[1]
-                    if dz > half[2]:
-                        dz -= box[2]
-                    elif dz < -half[2]:
-                        dz += box[2]
                     # branch-free append: the slots are written whatever the tests say
                     # and kept only if the pair is in range
                     j = cell_members[q]
@@ -275,7 +278,7 @@ class NeighbourList:
         self.half_skin2 = (0.5 * skin) ** 2
         self.ncell = cell_grid(self.box, self.r_list, self.periodic)
         self.column_cells = int(self.ncell[1] * self.ncell[2])
-        self.stencil = _stencils(self.ncell, self.periodic, np.array(STENCIL, dtype=np.int64))
+        self.stencil, self.image = _stencils(self.ncell, self.periodic, np.array(STENCIL, dtype=np.int64))
         self.colours = slab_colours(int(self.ncell[0]), bool(self.periodic[0]))
         self.rows = None
         self.index = None
@@ -300,7 +303,7 @@ class NeighbourList:
             segment = np.concatenate([[0], np.cumsum(capacity)])
             if self.index is None or self.index.shape[0] < segment[-1]:
                 self.index = np.empty(segment[-1], dtype=np.int32)
-            need = _scan(pos, self.box, self.half, cell_of, self.stencil, cell_start, cell_members, slab_start,
+            need = _scan(pos, self.box, cell_of, self.stencil, self.image, cell_start, cell_members, slab_start,
                          members, segment, self.r_list ** 2, self.r_inner2, self.solid_from, row_start, row_mid,
                          row_end, self.index)
             if np.all(need <= capacity):
