@@ -31,9 +31,17 @@ def test_complete_wetting_and_strongly_non_wetting_walls_run_cleanly(a_sw, model
     """A film (a dense adsorbed layer: A_sw 2.5 and 2 times the liquid's own on smooth and
     particle walls), the liquid's own attraction, and a nearly inert wall (the droplet
     beads up, theta > 150 deg)."""
-    sim = run_steps(DROPLET, 400, f"wetting.A_sw={a_sw}", f"walls.model={model!r}")
+    # the film forming on particle walls at A_sw = -80 heats the droplet to about 1.2 kT
+    # around step 100 (1.17-1.26 over 12 seeds), right at the default guard's 20 %: the
+    # guard is widened here, and the temperature is tested once the film has formed
+    sim = run_steps(DROPLET, 300, f"wetting.A_sw={a_sw}", f"walls.model={model!r}", "run.temperature_tolerance=0.3")
+    # ~700 particles: one step's kinetic temperature scatters by 0.03, so take 10 of them
+    temperatures = []
+    for _ in range(10):
+        sim.advance(10)
+        temperatures.append(fluid_temperature(sim))
     assert fluid_inside(sim) == 0
-    assert abs(fluid_temperature(sim) - 1.0) < 0.1
+    assert abs(np.mean(temperatures) - 1.0) < 0.1
     assert np.all(np.isfinite(sim.state.force))
 
 
