@@ -221,7 +221,10 @@ def _max_displacement2(pos, ref, box, inv_box):
 
 
 def cell_grid(box, rlist, periodic):
-    """Number of cells per axis (each at least rlist wide); at least 3 along periodic axes.
+    """Number of cells per axis (each at least rlist wide); at least 3 along periodic axes,
+    and an even number of x-columns along a periodic x where there are more than 3: an
+    odd count needs a third colour of one slab (slab_colours), which one thread runs
+    while the others wait.
 
     Raises ValueError naming the axis when the box is too small for the interaction range.
     """
@@ -232,6 +235,8 @@ def cell_grid(box, rlist, periodic):
             raise ValueError(
                 f"box length along {axis} ({box[d]:g}) must be at least 3 x (r_c + skin) = {3 * rlist:g}")
         ncell[d] = max(ncell[d], 1)
+    if periodic[0] and ncell[0] > 3 and ncell[0] % 2 == 1:
+        ncell[0] -= 1
     return ncell
 
 

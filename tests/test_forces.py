@@ -192,14 +192,16 @@ def test_shardlow_pair_update_is_the_exact_ornstein_uhlenbeck_step(kT):
 
 @pytest.mark.parametrize("box_x", [4.0, 5.3, 6.0, 9.2])
 def test_the_list_holds_every_pair_once_and_colours_are_disjoint(box_x):
-    """Even, odd and 3-slab boxes; particles moved by up to skin/2 after the build (many
-    across the periodic x boundary), as between two rebuilds: every pair within r_c is in
-    one row, once, and the rows of two slabs of one colour touch disjoint particles."""
+    """Even and 3-slab boxes (9.2 would have 7 slabs, made 6); particles moved by up to
+    skin/2 after the build (many across the periodic x boundary), as between two rebuilds:
+    every pair within r_c is in one row, once, and the rows of two slabs of one colour
+    touch disjoint particles."""
     box = np.array([box_x, 4.5, 4.5])
     rng = np.random.default_rng(8)
     n = int(6 * box.prod())
     pos0 = rng.random((n, 3)) * box
     nl = NeighbourList(box, [True] * 3, 1.0, 0.3, r_inner=0.6)
+    assert nl.ncell[0] == {4.0: 3, 5.3: 4, 6.0: 4, 9.2: 6}[box_x]
     nl.build(pos0)
     step = rng.normal(size=(n, 3))
     step *= 0.15 * rng.random((n, 1)) / np.linalg.norm(step, axis=1, keepdims=True)
