@@ -114,7 +114,6 @@ def _by_colour(kernel, nl, *args):
 @njit(cache=True, parallel=True, fastmath=FASTMATH)
 def _density_colour(slabs, rows, pos, box, half, r_d, kernel, rho):
     slab_start, members, row_start, row_mid, row_end, index = rows
-    rd2 = r_d * r_d
     inv_rd = 1.0 / r_d
     for t in prange(slabs.shape[0]):
         s = slabs[t]
@@ -123,14 +122,15 @@ def _density_colour(slabs, rows, pos, box, half, r_d, kernel, rho):
             rho_i = 0.0
             for k in range(row_start[m], row_mid[m]):  # the pairs within r_d + skin
                 j = index[k]
-                q = _closeness(pos, i, j, box, half, rd2, inv_rd)
-                if q > 0.0:
-                    if kernel == WARREN:
-                        w = q * q
-                    else:
-                        w = (4.0 - 3.0 * q) * q * q * q
-                    rho_i += w
-                    rho[j] += w
+                # about a third of these pairs are within r_d: no branch to mispredict,
+                # the others add an exact 0
+                q = max(1.0 - math.sqrt(_distance2(pos, i, j, box, half)) * inv_rd, 0.0)
+                if kernel == WARREN:
+                    w = q * q
+                else:
+                    w = (4.0 - 3.0 * q) * q * q * q
+                rho_i += w
+                rho[j] += w
             rho[i] += rho_i
 
 
@@ -155,9 +155,8 @@ def _pair_scalar(pos, vel, species, tag, i, j, box, half, A, rc2, inv_rc, rho, B
     wc = 1.0 - r * inv_rc
     fc = A[species[i], species[j]] * wc
     if rho is not None:
-        wd = 1.0 - r * inv_rd
-        if wd > 0.0:
-            fc += B * (rho[i] + rho[j]) * wd
+        # no branch: about half the pairs within r_c are beyond r_d, and add an exact 0
+        fc += B * (rho[i] + rho[j]) * max(1.0 - r * inv_rd, 0.0)
     ft = 0.0
     if thermo is not None:
         ev = ((vel[i, 0] - vel[j, 0]) * dx + (vel[i, 1] - vel[j, 1]) * dy + (vel[i, 2] - vel[j, 2]) * dz) / r
