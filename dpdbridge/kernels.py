@@ -77,12 +77,11 @@ def _distance2(pos, i, j, box, half):
 
 
 @njit(cache=True, inline="always")
-def _closeness(pos, i, j, box, half, cut2, inv_cut):
-    """1 - r/r_cut of the pair (i, j) closer than r_cut, else 0: the weights w_c and w_d."""
-    r2 = _distance2(pos, i, j, box, half)
-    if r2 < cut2:
-        return 1.0 - math.sqrt(r2) * inv_cut
-    return 0.0
+def _closeness(pos, i, j, box, half, inv_cut):
+    """max(1 - r/r_cut, 0) of the pair (i, j), the weights w_c and w_d: no branch on
+    r < r_cut (which the pairs of a list's row take either way often), the pairs beyond
+    it give an exact 0."""
+    return max(1.0 - math.sqrt(_distance2(pos, i, j, box, half)) * inv_cut, 0.0)
 
 
 @njit(cache=True, inline="always")
@@ -122,9 +121,7 @@ def _density_colour(slabs, rows, pos, box, half, r_d, kernel, rho):
             rho_i = 0.0
             for k in range(row_start[m], row_mid[m]):  # the pairs within r_d + skin
                 j = index[k]
-                # about a third of these pairs are within r_d: no branch to mispredict,
-                # the others add an exact 0
-                q = max(1.0 - math.sqrt(_distance2(pos, i, j, box, half)) * inv_rd, 0.0)
+                q = _closeness(pos, i, j, box, half, inv_rd)   # about a third of them within r_d
                 if kernel == WARREN:
                     w = q * q
                 else:
@@ -260,7 +257,6 @@ def potential_energy(pos, species, rows, box, half, A, r_c, rho, B, r_d):
     """
     slab_start, members, row_start, row_mid, row_end, index = rows
     n = pos.shape[0]
-    rc2 = r_c * r_c
     inv_rc = 1.0 / r_c
     e = np.empty(n)
     for m in prange(n):
@@ -269,7 +265,7 @@ def potential_energy(pos, species, rows, box, half, A, r_c, rho, B, r_d):
         s = 0.0
         for k in range(row_start[m], row_end[m]):
             j = index[k]
-            wc = _closeness(pos, i, j, box, half, rc2, inv_rc)
+            wc = _closeness(pos, i, j, box, half, inv_rc)
             s += A[si, species[j]] * wc * wc
         e[m] = 0.5 * r_c * s
         if rho is not None:

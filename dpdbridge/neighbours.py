@@ -86,13 +86,14 @@ def _counting_sort(key, nbins):
 
 @njit(cache=True, inline="always")
 def _neighbour_cell(c0, d, ncell, periodic):
-    """Index of cell c0+d along one axis, or -1 if it lies outside a non-periodic box."""
+    """(index, image) of cell c0+d along one axis: index -1 if it lies outside a
+    non-periodic box; image -1, 0 or +1, the periodic image the cell lies in."""
     c = c0 + d
     if c < 0 or c >= ncell:
         if not periodic:
-            return -1
-        c = c % ncell
-    return c
+            return -1, 0
+        return c % ncell, (1 if c >= ncell else -1)
+    return c, 0
 
 
 # the cells a particle's row scans, as (dx, dy, dz) offsets of its own cell: the cell
@@ -122,10 +123,8 @@ def _stencils(ncell, periodic, offsets):
                 for o in range(offsets.shape[0]):
                     inside = True
                     for d in range(3):
-                        cs[d] = _neighbour_cell(c0s[d], offsets[o, d], ncell[d], periodic[d])
+                        cs[d], im[k, d] = _neighbour_cell(c0s[d], offsets[o, d], ncell[d], periodic[d])
                         inside &= cs[d] >= 0
-                        c = c0s[d] + offsets[o, d]
-                        im[k, d] = -1 if c < 0 else (1 if c >= ncell[d] else 0)
                     if inside:
                         st[c0, k] = (cs[0] * ncell[1] + cs[1]) * ncell[2] + cs[2]
                         k += 1
