@@ -70,15 +70,15 @@ def main(argv=None):
     work.mkdir(exist_ok=True)
     rows = []
     for n in args.particles:
-        # a few seconds of LAMMPS time per run; dpdbridge's 5 timed chunks at least 8 steps
-        # each, so that every chunk holds list rebuilds as LAMMPS' timing does
-        nsteps = args.steps or max(50, int(4e6 / n))
+        nsteps = args.steps or max(50, int(4e6 / n))  # a few seconds of LAMMPS time per run
         runs = {}
         for _ in range(args.repeats):
             for ranks in (1, 2):
                 runs.setdefault(f"lammps_np{ranks}", []).append(
                     lammps_rate(args.lammps_venv, work, n, ranks, nsteps, args.prep_steps))
                 for integ in ("mvv", "shardlow"):
+                    # dpdbridge's 5 timed chunks of at least 8 steps each, so that every
+                    # chunk holds list rebuilds as LAMMPS' timing does
                     r = subprocess.run([sys.executable, "-m", "dpdbridge.commands.cli", "bench", "--particles", str(n),
                                         "--threads", str(ranks), "--integrator", integ, "--kernel", args.kernel,
                                         "--steps", str(max(nsteps, 40)), "--json"],

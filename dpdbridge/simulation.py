@@ -305,7 +305,7 @@ class Simulation:
         steps = upto("u")[0]
         done = upto("qs_u")[0]
         after = done[-1] if done.size else 0
-        rows = np.flatnonzero((steps > after) & (steps <= step))
+        rows = np.flatnonzero(steps > after)
         data = {k: upto(k)[1][rows] for k in names}
         for r in range(rows.size):
             self.stages.add({k: data[k][r] for k in names})
