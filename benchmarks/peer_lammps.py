@@ -32,7 +32,7 @@ def lammps_env(venv):
     return env
 
 
-def lammps_rate(venv, work, n, ranks, nsteps, prep_steps=500):
+def lammps_rate(venv, work, n, ranks, nsteps, prep_steps=500, skin=0.3):
     """Particle-steps/s from the 'Performance:' line (k- or Matom-step/s) of a timed in.mdpd_bulk run
     (its liquid equilibrated for prep_steps steps first, once per N, on 2 ranks)."""
     env = lammps_env(venv)
@@ -41,7 +41,7 @@ def lammps_rate(venv, work, n, ranks, nsteps, prep_steps=500):
                         "-var", "neq", str(prep_steps), "-log", "none", "-screen", "none"], cwd=work, env=env,
                        check=True)
     cmd = ["lmp", "-in", str(HERE / "in.mdpd_bulk"), "-var", "N", str(n), "-var", "nsteps", str(nsteps),
-           "-log", "none"]
+           "-var", "skin", str(skin), "-log", "none"]
     if ranks > 1:
         cmd = ["mpirun", "-np", str(ranks)] + cmd
     out = subprocess.run(cmd, cwd=work, env=env, check=True, capture_output=True, text=True).stdout
@@ -65,27 +65,35 @@ def main(argv=None):
                         "liquid takes about 2 s a step on 2 cores)")
     p.add_argument("--steps", type=int, default=None,
                    help="timed LAMMPS steps per run (default: 4e6 / N, at least 50)")
+    p.add_argument("--skin", type=float, default=None,
+                   help="dpdbridge's neighbour-list skin (run.skin; default: its own default)")
+    p.add_argument("--lammps-skin", type=float, default=0.3,
+                   help="LAMMPS' neighbor skin (default 0.3, LAMMPS' own for lj units)")
     args = p.parse_args(argv)
     work = Path(args.work)
     work.mkdir(exist_ok=True)
     rows = []
+    skin = [] if args.skin is None else ["--set", f"run.skin={args.skin}"]
     for n in args.particles:
         nsteps = args.steps or max(50, int(4e6 / n))  # a few seconds of LAMMPS time per run
         runs = {}
         for _ in range(args.repeats):
             for ranks in (1, 2):
                 runs.setdefault(f"lammps_np{ranks}", []).append(
-                    lammps_rate(args.lammps_venv, work, n, ranks, nsteps, args.prep_steps))
+                    lammps_rate(args.lammps_venv, work, n, ranks, nsteps, args.prep_steps, args.lammps_skin))
                 for integ in ("mvv", "shardlow"):
                     # dpdbridge's 5 timed chunks of at least 8 steps each, so that every
                     # chunk holds list rebuilds as LAMMPS' timing does
                     r = subprocess.run([sys.executable, "-m", "dpdbridge.commands.cli", "bench", "--particles", str(n),
                                         "--threads", str(ranks), "--integrator", integ, "--kernel", args.kernel,
-                                        "--steps", str(max(nsteps, 40)), "--json"],
+                                        "--steps", str(max(nsteps, 40)), "--json"] + skin,
                                        check=True, capture_output=True, text=True).stdout
-                    runs.setdefault(f"dpdbridge_{integ}_t{ranks}", []).append(json.loads(r)["particle_steps_per_s"])
+                    r = json.loads(r)
+                    runs.setdefault(f"dpdbridge_{integ}_t{ranks}", []).append(r["particle_steps_per_s"])
+                    skin_used = r["skin"]
         med = {k: statistics.median(v) for k, v in runs.items()}
-        row = {"particles": n, "kernel": args.kernel, "median": med, "runs": runs}
+        row = {"particles": n, "kernel": args.kernel, "skin": skin_used, "lammps_skin": args.lammps_skin,
+               "median": med, "runs": runs}
         for integ in ("mvv", "shardlow"):
             for t in (1, 2):
                 row[f"ratio_{integ}_t{t}"] = med[f"dpdbridge_{integ}_t{t}"] / med[f"lammps_np{t}"]

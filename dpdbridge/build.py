@@ -97,9 +97,10 @@ def initial_state(scene, species_names, rng):
         run = scene["run"]
         box = np.asarray(scene["box"]["size"], dtype=float)
         cell = scene["fluid"]["r_c"] + run["skin"]
-        P = wall_particles.sample_period(box, np.any([b.spans for b, _ in bodies], axis=0), cell)
+        P = wall_particles.sample_period(box, np.any([b.spans for b, _ in bodies], axis=0),
+                                         scene["fluid"]["r_c"] + wall_particles.SAMPLE_SKIN)
         sample = wall_particles.liquid_sample(liquid_fluid(scene), scene["geometry"]["density"], P,
-                                              run["seed"] + wall_particles.SAMPLE_SEED_OFFSET, run["dt"], run["skin"])
+                                              run["seed"] + wall_particles.SAMPLE_SEED_OFFSET, run["dt"])
         parts, sp = [pos], [species]
         start = n
         for body, name in bodies:

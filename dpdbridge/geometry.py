@@ -5,7 +5,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .scene import shear_u_end
+from .scene import room, shear_u_end
 
 
 @dataclass
@@ -41,7 +41,7 @@ def bridge_geometry(scene):
     box = np.asarray(scene["box"]["size"], dtype=float)
     L, h, t = geo["L"], geo["h"], geo["wall_thickness"]
     u_end = shear_u_end(scene)
-    rlist = scene["fluid"]["r_c"] + scene["run"]["skin"]
+    rlist = room(scene)
     # the bottom pad leaves the room the top pad shears into (a released pad swings both ways)
     x_centre = 0.5 * box[0] if scene["shear"]["mode"] == "released" else 0.5 * (box[0] - u_end)
     y_extent = (0.0, float(box[1])) if geo["pad"] == "strip" else (0.5 * (box[1] - L), 0.5 * (box[1] + L))
@@ -54,7 +54,7 @@ def bridge_geometry(scene):
 def slit_geometry(scene):
     """Where a slit's walls are: z_bottom / z_top (the wetted faces), h, t."""
     geo = scene["geometry"]
-    rlist = scene["fluid"]["r_c"] + scene["run"]["skin"]
+    rlist = room(scene)
     t = geo["wall_thickness"]
     z_bottom = 2 * rlist + t
     return {"z_bottom": float(z_bottom), "z_top": float(z_bottom + geo["h"]), "h": geo["h"], "t": t}

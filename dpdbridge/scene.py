@@ -257,9 +257,9 @@ def _check_relations(scene):
         t = geo["thickness"]
         if t is None:
             raise SceneError("geometry.thickness: required for geometry.kind = 'slab'")
-        gap = 2 * rlist
+        gap = 2 * room(scene)
         if t > box["size"][2] - gap:
-            raise SceneError(f"geometry.thickness: must leave a vapour gap of at least 2 (r_c + run.skin) = {gap:g}: "
+            raise SceneError(f"geometry.thickness: must leave a vapour gap of at least 2 {ROOM} = {gap:g}: "
                              f"at most Lz - {gap:g} = {box['size'][2] - gap:g}, got {t:g}")
         filled *= t / box["size"][2]
     elif geo["thickness"] is not None and geo["kind"] != "slit":
@@ -291,7 +291,20 @@ def _check_relations(scene):
     if out["field_every"] % out["every"]:
         raise SceneError(f"output.field_every: must be a multiple of output.every ({out['every']}), "
                          f"got {out['field_every']}")
-    _check_solids(scene, rlist)
+    _check_solids(scene, room(scene))
+
+
+# The room kept around solids, films and droplets for the neighbour lists: r_c + s, s =
+# max(run.skin, MARGIN_SKIN).  For any run.skin up to 0.3 the solids then sit where a
+# skin of 0.3 puts them, so the skin (a speed setting) neither moves them nor cuts other
+# wall particles from the liquid sample.
+MARGIN_SKIN = 0.3
+ROOM = f"(r_c + max(run.skin, {MARGIN_SKIN:g}))"
+
+
+def room(scene):
+    """r_c + max(run.skin, MARGIN_SKIN): the room kept around solids and films."""
+    return scene["fluid"]["r_c"] + max(scene["run"]["skin"], MARGIN_SKIN)
 
 
 def _check_solids(scene, rlist):
@@ -332,7 +345,7 @@ def _check_solids(scene, rlist):
         R, t = geo["radius"], geo["wall_thickness"]
         Lx, Ly, Lz = box["size"]
         if Lx < 2 * R + 2 * rlist:
-            raise SceneError(f"geometry.radius: the droplet (2R = {2 * R:g}) needs Lx >= 2R + 2 (r_c + skin) = "
+            raise SceneError(f"geometry.radius: the droplet (2R = {2 * R:g}) needs Lx >= 2R + 2 {ROOM} = "
                              f"{2 * R + 2 * rlist:g}")
         th = math.radians(geo["initial_angle"])
         r = R * math.sqrt(math.pi / (th - math.sin(th) * math.cos(th)))
@@ -359,8 +372,8 @@ def _check_slit(scene, rlist):
                          "other")
     need_z = h + 2 * t + 4 * rlist
     if box["size"][2] < need_z:
-        raise SceneError(f"box.size: Lz = {box['size'][2]:g} is too short: needs >= h + 2 wall_thickness + 4 (r_c + "
-                         f"skin) = {need_z:g}")
+        raise SceneError(f"box.size: Lz = {box['size'][2]:g} is too short: needs >= h + 2 wall_thickness + 4 "
+                         f"{ROOM} = {need_z:g}")
     if geo["film"] == "fill":
         if geo["thickness"] is not None:
             raise SceneError("geometry.thickness: a slit with geometry.film = 'fill' is filled; give a film "
@@ -413,13 +426,13 @@ def _check_bridge(scene, rlist):
     if Lx < need_x:
         what = "2 shear.u0" if released else "u_end"
         raise SceneError(f"box.size: Lx = {Lx:g} is too short for the pads and the shear: needs >= L + {what} + "
-                         f"2 (2 (r_c + skin) + h/2) = {need_x:g}")
+                         f"2 (2 {ROOM} + h/2) = {need_x:g}")
     if geo["pad"] == "square" and Ly < L + 2 * margin:
-        raise SceneError(f"box.size: Ly = {Ly:g} is too short for square pads: needs >= L + 2 (2 (r_c + skin) + h/2) = "
+        raise SceneError(f"box.size: Ly = {Ly:g} is too short for square pads: needs >= L + 2 (2 {ROOM} + h/2) = "
                          f"{L + 2 * margin:g}")
     need_z = h + 2 * t + 4 * rlist
     if Lz < need_z:
-        raise SceneError(f"box.size: Lz = {Lz:g} is too short: needs >= h + 2 wall_thickness + 4 (r_c + skin) = "
+        raise SceneError(f"box.size: Lz = {Lz:g} is too short: needs >= h + 2 wall_thickness + 4 {ROOM} = "
                          f"{need_z:g}")
     if run["equilibration"] % out["every"]:
         raise SceneError(f"run.equilibration: must be a multiple of output.every ({out['every']}) for a bridge")

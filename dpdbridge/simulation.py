@@ -32,10 +32,15 @@ REORDER_EVERY = 500
 # Health checks (Simulation.check_health): the temperature is checked only after this
 # many steps (and after run.equilibration), since a fresh lattice heats as it melts; a
 # local density above this multiple of the initial one is taken as a collapse (a liquid
-# at rho = 6.05 reaches about 5 at most).
+# at rho = 6.05 reaches about 5 at most).  A particle moving farther than MAX_STEP r_c in
+# one step (a speed of 30 thermal units at dt = 0.01) is taken as an unstable
+# integration: the time-step study (docs/accuracy.md) stops at dt = 0.04 on it.  This is a
+# stability bound only: the neighbour list stays complete whatever the step's
+# displacement, since it is checked after every drift.
 HEALTH_GRACE_STEPS = 100
 TEMPERATURE_WINDOW = 50
 MAX_DENSITY_FACTOR = 2.5
+MAX_STEP = 0.3
 
 
 @njit(cache=True)
@@ -321,7 +326,7 @@ class Simulation:
 
     def check_health(self, stuck=0):
         """Stop with a RunError, saying what happened and what to change, when the step
-        just taken left non-finite numbers, moved a particle farther than the list skin,
+        just taken left non-finite numbers, moved a particle farther than MAX_STEP r_c,
         heated the liquid beyond the tolerance, or packed particles beyond physical bounds.
         A few passes over the arrays; the step itself costs hundreds of times more."""
         st, run = self.state, self.scene["run"]
@@ -336,10 +341,9 @@ class Simulation:
             raise RunError(f"{where}: non-finite velocities or forces; the integration blew up: reduce run.dt "
                            f"(now {dt:g}) to {dt / 2:g} or less")
         disp = np.sqrt(vmax2) * dt
-        if disp > run["skin"]:
-            raise RunError(f"{where}: a particle moved {disp:.3g} in one step, more than the neighbour-list skin "
-                           f"({run['skin']:g}): the integration is unstable; reduce run.dt (now {dt:g}) to "
-                           f"{dt / 2:g} or less")
+        if disp > MAX_STEP * self.fluid.r_c:
+            raise RunError(f"{where}: a particle moved {disp:.3g} in one step, more than {MAX_STEP:g} r_c: the "
+                           f"integration is unstable; reduce run.dt (now {dt:g}) to {dt / 2:g} or less")
         f = self.fluid
         if f.thermostat and st.step > max(run["equilibration"], HEALTH_GRACE_STEPS):
             T = v2sum / (3 * nf - 3)

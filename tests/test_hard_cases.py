@@ -57,7 +57,14 @@ def test_a_thin_gap_runs_and_a_too_thin_one_is_refused():
 def test_larger_time_steps_stay_stable_with_walls(dt, model):
     sim = run_steps(BRIDGE, int(6 / dt), f"run.dt={dt}", "shear.mode='none'", "run.steps=1000", *MODELS[model])
     assert fluid_inside(sim) == 0
-    assert abs(fluid_temperature(sim) - 1.0) < 0.06
+    # 871 particles: one step's kinetic temperature scatters by 0.03 (0.97-1.09 over 6
+    # seeds), so take 20 of them over 100 steps (means 0.99-1.07 over 6 seeds; dt = 0.03
+    # runs about 3 % warm)
+    temperatures = []
+    for _ in range(20):
+        sim.advance(5)
+        temperatures.append(fluid_temperature(sim))
+    assert abs(np.mean(temperatures) - 1.0) < 0.06
 
 
 @pytest.mark.parametrize("model", MODELS)

@@ -26,7 +26,7 @@ from ..simulation import Simulation, set_threads
 RHO = 6.05
 
 
-def bench_scene(n, kernel, integrator, threads):
+def bench_scene(n, kernel, integrator, threads, overrides=()):
     L = (n / RHO) ** (1.0 / 3.0)
     text = f"""
 [fluid]
@@ -43,7 +43,7 @@ integrator = "{integrator}"
 [output]
 observables = []
 """
-    return scenes.parse(text, origin="bench")
+    return scenes.parse(text, origin="bench", overrides=list(overrides))
 
 
 def _status_bytes(field):
@@ -110,12 +110,12 @@ def _steps_per_s(sim, steps):
     return steps / (time.perf_counter() - t)
 
 
-def run(n, threads, kernel="warren", steps=0, integrator="shardlow", chunks=5, relax=50, profile=False):
+def run(n, threads, kernel="warren", steps=0, integrator="shardlow", chunks=5, relax=50, profile=False, overrides=()):
     threads = set_threads(threads)
     warm = Simulation(bench_scene(500, kernel, integrator, threads))
     warm.advance(3)  # compile every kernel before anything is timed or measured
     rss0 = _reset_peak_rss()
-    sim = Simulation(bench_scene(n, kernel, integrator, threads))
+    sim = Simulation(bench_scene(n, kernel, integrator, threads, overrides))
     n = sim.state.n
     sim.advance(relax)
     if steps <= 0:
@@ -133,6 +133,7 @@ def run(n, threads, kernel="warren", steps=0, integrator="shardlow", chunks=5, r
         "particle_steps_per_s": float(np.median(rates)),
         "particle_steps_per_s_chunks": [float(r) for r in rates],
         "neighbour_builds_per_step": (sim.neighbours.builds - builds0) / (per_chunk * chunks),
+        "skin": sim.scene["run"]["skin"],
         "pairs_per_particle": sim.neighbours.pairs() / n,
         "peak_rss_bytes": peak,
         "bytes_per_particle": (peak - rss0) / n,
@@ -230,6 +231,7 @@ def main(args):
         result = run_scene(args.scene, args.threads, args.set or [], args.steps)
         print(json.dumps(result, indent=2) if args.json else format_scene(result))
         return 0
-    result = run(args.particles, args.threads, args.kernel, args.steps, args.integrator, profile=args.profile)
+    result = run(args.particles, args.threads, args.kernel, args.steps, args.integrator, profile=args.profile,
+                 overrides=args.set or [])
     print(json.dumps(result, indent=2) if args.json else format_result(result))
     return 0

@@ -159,7 +159,8 @@ def _workflow_parsers(sub):
     b.add_argument("--scene", default=None, metavar="SCENE.toml",
                    help="time this scene's run instead, beside the bulk liquid of as many particles, with its "
                         "time by part (--particles, --kernel, --integrator and --profile are then the scene's)")
-    b.add_argument("--set", action="append", metavar="KEY=VALUE", help="with --scene: override a scene key")
+    b.add_argument("--set", action="append", metavar="KEY=VALUE",
+                   help="override a key of the scene timed, e.g. run.skin=0.2 (the bulk liquid's, or --scene's)")
     b.add_argument("--json", action="store_true")
 
 
