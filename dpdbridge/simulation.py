@@ -352,9 +352,16 @@ class Simulation:
             ema = getattr(self, "_T_mean", None)
             self._T_mean = T if ema is None else ema + (T - ema) / TEMPERATURE_WINDOW
             if abs(self._T_mean / f.kT - 1.0) > run["temperature_tolerance"]:
+                # a dense film forming on strongly attracting solids heats the liquid for
+                # a few hundred steps (the hard cases' A_sw = -80 on particle walls: 1.2 kT
+                # at step 100): there the time step is not the cause
+                film = (f"; or, if strongly attracting solids are still gathering a film (it heats the liquid "
+                        f"early on), a longer run.equilibration (now {run['equilibration']})"
+                        if self.walls is not None and self._T_mean > f.kT and st.step < 10 * HEALTH_GRACE_STEPS
+                        else "")
                 raise RunError(f"{where}: kinetic temperature {self._T_mean:.4g} (mean of the last ~"
                                f"{TEMPERATURE_WINDOW} steps) is more than {100 * run['temperature_tolerance']:g} % "
-                               f"from kT = {f.kT:g} (run.temperature_tolerance): reduce run.dt (now {dt:g})")
+                               f"from kT = {f.kT:g} (run.temperature_tolerance): reduce run.dt (now {dt:g}){film}")
         if st.rho is not None:
             bound = MAX_DENSITY_FACTOR * self.scene["geometry"]["density"]
             rmax = float(st.rho.max())

@@ -45,6 +45,17 @@ def test_complete_wetting_and_strongly_non_wetting_walls_run_cleanly(a_sw, model
     assert np.all(np.isfinite(sim.state.force))
 
 
+def test_a_film_heating_the_liquid_stops_the_run_with_advice_that_works():
+    """The film forming on particle walls at A_sw = -80 heats this droplet past the default
+    20 % at step 101 (seed 1): the guard says a longer run.equilibration may be what is
+    needed, not only a shorter dt, and with run.equilibration = 300 the same run passes."""
+    film = ["wetting.A_sw=-80.0", "walls.model='particles'", "run.steps=600"]
+    with pytest.raises(RunError, match=r"step 101: kinetic temperature .*a longer run.equilibration \(now 0\)"):
+        run_steps(DROPLET, 600, *film)
+    sim = run_steps(DROPLET, 600, *film, "run.equilibration=300")
+    assert sim.state.step == 600
+
+
 def test_a_thin_gap_runs_and_a_too_thin_one_is_refused():
     sim = run_steps(BRIDGE, 300, "geometry.h=2.5", "shear.mode='none'", "run.steps=400")
     assert fluid_inside(sim) == 0
