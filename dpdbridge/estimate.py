@@ -1,9 +1,9 @@
 """What a run will cost, estimated before it starts: its particles x its steps x a rate.
 
 `dpdbridge check` prints the estimate and `dpdbridge study --budget` plans with it until
-runs of its own have finished.  The rate, `CPU_S_PER_PARTICLE_STEP`, is 1.1e-6 CPU seconds
+runs of its own have finished.  The rate, `CPU_S_PER_PARTICLE_STEP`, is 1.0e-6 CPU seconds
 per particle-step: measured for bridge runs (one thread each, two side by side) on the
-project's 2-core machine (the quickstart 1.08e-6, the AR 1/20 strip 1.06e-6), not timed
+project's 2-core machine (the quickstart 1.00e-6, the AR 1/40 strip 1.01e-6), not timed
 anew here.  On another machine measure it once with ``dpdbridge bench
 --threads 1`` (the inverse of its particle_steps_per_s, for the bulk liquid; a bridge's
 walls and sampling add a little) and read the estimate in proportion.
@@ -15,7 +15,7 @@ import numpy as np
 
 from .geometry import solid_bodies
 
-CPU_S_PER_PARTICLE_STEP = 1.1e-6
+CPU_S_PER_PARTICLE_STEP = 1.0e-6
 
 
 def particles(scene):

@@ -115,7 +115,7 @@ def test_check_prints_the_resolved_knobs_and_a_preset_on_the_command_line_change
     assert cli.main(["check", quickstart]) == 0
     standard = capsys.readouterr().out
     assert "run.dt = 0.01, shear.sampling = 2500, shear.equilibration = 500" in standard
-    assert "69,500 steps (the shear protocol's length)" in standard and "CPU-s at 1.1e-06 CPU-s" in standard
+    assert "69,500 steps (the shear protocol's length)" in standard and "CPU-s at 1e-06 CPU-s" in standard
     assert cli.main(["check", quickstart, "--set", "run.fidelity=draft"]) == 0
     draft = capsys.readouterr().out
     assert "run.dt = 0.02, shear.sampling = 1000, shear.equilibration = 200" in draft

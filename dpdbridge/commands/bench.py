@@ -220,7 +220,7 @@ def format_result(r):
     lines = [f"{r['particles']} particles, {r['threads']} thread(s), {r['kernel']} kernel, {r['integrator']}: "
             f"{r['particle_steps_per_s'] / 1e6:.3f} M particle-steps/s (median of {len(r['particle_steps_per_s_chunks'])} "
             f"chunks, {r['steps']} steps), {r['bytes_per_particle']:.0f} B/particle peak memory, "
-            f"{r['neighbour_builds_per_step']:.2f} list builds/step"]
+            f"{r['neighbour_builds_per_step']:.2f} list builds/step (skin {r['skin']:g})"]
     for name, ns in r.get("ns_per_particle", {}).items():
         lines.append(f"  {name:28s} {ns:8.0f} ns/particle per call")
     return "\n".join(lines)
