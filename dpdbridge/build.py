@@ -6,7 +6,7 @@ from . import wall_particles
 from .forcefield import Fluid, State
 from .geometry import bridge_geometry, slit_geometry, solid_bodies
 from .lattice import lattice_fill, spatial_order
-from .scene import pair_matrix
+from .scene import BUILD_SKIN, pair_matrix
 
 
 def _liquid_positions(scene, rng):
@@ -98,7 +98,7 @@ def initial_state(scene, species_names, rng):
         box = np.asarray(scene["box"]["size"], dtype=float)
         cell = scene["fluid"]["r_c"] + run["skin"]
         P = wall_particles.sample_period(box, np.any([b.spans for b, _ in bodies], axis=0),
-                                         scene["fluid"]["r_c"] + wall_particles.SAMPLE_SKIN)
+                                         scene["fluid"]["r_c"] + BUILD_SKIN)
         sample = wall_particles.liquid_sample(liquid_fluid(scene), scene["geometry"]["density"], P,
                                               run["seed"] + wall_particles.SAMPLE_SEED_OFFSET, run["dt"])
         parts, sp = [pos], [species]

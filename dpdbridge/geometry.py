@@ -41,11 +41,11 @@ def bridge_geometry(scene):
     box = np.asarray(scene["box"]["size"], dtype=float)
     L, h, t = geo["L"], geo["h"], geo["wall_thickness"]
     u_end = shear_u_end(scene)
-    rlist = room(scene)
+    space = room(scene)
     # the bottom pad leaves the room the top pad shears into (a released pad swings both ways)
     x_centre = 0.5 * box[0] if scene["shear"]["mode"] == "released" else 0.5 * (box[0] - u_end)
     y_extent = (0.0, float(box[1])) if geo["pad"] == "strip" else (0.5 * (box[1] - L), 0.5 * (box[1] + L))
-    z_bottom = 2 * rlist + t
+    z_bottom = 2 * space + t
     return {"x_centre": float(x_centre), "y_extent": y_extent, "z_bottom": float(z_bottom),
             "z_top": float(z_bottom + h), "L": L, "h": h, "t": t, "confinement": geo["confinement"],
             "pad": geo["pad"]}
@@ -54,9 +54,9 @@ def bridge_geometry(scene):
 def slit_geometry(scene):
     """Where a slit's walls are: z_bottom / z_top (the wetted faces), h, t."""
     geo = scene["geometry"]
-    rlist = room(scene)
+    space = room(scene)
     t = geo["wall_thickness"]
-    z_bottom = 2 * rlist + t
+    z_bottom = 2 * space + t
     return {"z_bottom": float(z_bottom), "z_top": float(z_bottom + geo["h"]), "h": geo["h"], "t": t}
 
 

@@ -246,6 +246,7 @@ def _check_relations(scene):
     if fl["r_d"] > fl["r_c"]:
         raise SceneError(f"fluid.r_d: must be <= fluid.r_c ({fl['r_c']:g}), got {fl['r_d']:g}")
     rlist = fl["r_c"] + run["skin"]
+    space = room(scene)
     for d, axis in enumerate("xyz"):
         if box["size"][d] < 3 * rlist:
             raise SceneError(f"box.size: L{axis} = {box['size'][d]:g} is too small for the cutoff: "
@@ -257,7 +258,7 @@ def _check_relations(scene):
         t = geo["thickness"]
         if t is None:
             raise SceneError("geometry.thickness: required for geometry.kind = 'slab'")
-        gap = 2 * room(scene)
+        gap = 2 * space
         if t > box["size"][2] - gap:
             raise SceneError(f"geometry.thickness: must leave a vapour gap of at least 2 {ROOM} = {gap:g}: "
                              f"at most Lz - {gap:g} = {box['size'][2] - gap:g}, got {t:g}")
@@ -291,23 +292,23 @@ def _check_relations(scene):
     if out["field_every"] % out["every"]:
         raise SceneError(f"output.field_every: must be a multiple of output.every ({out['every']}), "
                          f"got {out['field_every']}")
-    _check_solids(scene, room(scene))
+    _check_solids(scene, space)
 
 
-# The room kept around solids, films and droplets for the neighbour lists: r_c + s, s =
-# max(run.skin, MARGIN_SKIN).  For any run.skin up to 0.3 the solids then sit where a
-# skin of 0.3 puts them, so the skin (a speed setting) neither moves them nor cuts other
-# wall particles from the liquid sample.
-MARGIN_SKIN = 0.3
-ROOM = f"(r_c + max(run.skin, {MARGIN_SKIN:g}))"
+# The skin the solids are built with, whatever run.skin (a speed setting that must not
+# change them): the room kept around solids, films and droplets is r_c + max(run.skin,
+# BUILD_SKIN), so for any run.skin up to 0.3 the solids sit where a skin of 0.3 puts
+# them; and the particle walls' liquid sample runs its list with it (wall_particles).
+BUILD_SKIN = 0.3
+ROOM = f"(r_c + max(run.skin, {BUILD_SKIN:g}))"
 
 
 def room(scene):
-    """r_c + max(run.skin, MARGIN_SKIN): the room kept around solids and films."""
-    return scene["fluid"]["r_c"] + max(scene["run"]["skin"], MARGIN_SKIN)
+    """r_c + max(run.skin, BUILD_SKIN): the room kept around solids and films."""
+    return scene["fluid"]["r_c"] + max(scene["run"]["skin"], BUILD_SKIN)
 
 
-def _check_solids(scene, rlist):
+def _check_solids(scene, space):
     fl, box, geo, wet, out = (scene[s] for s in ("fluid", "box", "geometry", "wetting", "output"))
     kind = geo["kind"]
     if kind != "slit" and geo["film"] != "fill":
@@ -344,25 +345,25 @@ def _check_solids(scene, rlist):
             raise SceneError("geometry.radius: required for geometry.kind = 'droplet'")
         R, t = geo["radius"], geo["wall_thickness"]
         Lx, Ly, Lz = box["size"]
-        if Lx < 2 * R + 2 * rlist:
+        if Lx < 2 * R + 2 * space:
             raise SceneError(f"geometry.radius: the droplet (2R = {2 * R:g}) needs Lx >= 2R + 2 {ROOM} = "
-                             f"{2 * R + 2 * rlist:g}")
+                             f"{2 * R + 2 * space:g}")
         th = math.radians(geo["initial_angle"])
         r = R * math.sqrt(math.pi / (th - math.sin(th) * math.cos(th)))
         width = 2 * (r if th >= math.pi / 2 else r * math.sin(th))
         height = r * (1 - math.cos(th))
-        if Lx < width + 2 * rlist or Lz < t + height + 2 * rlist:
+        if Lx < width + 2 * space or Lz < t + height + 2 * space:
             raise SceneError(f"geometry.radius: the droplet starts as a cap {width:.3g} wide and {height:.3g} high "
                              f"(geometry.initial_angle = {geo['initial_angle']:g}), which needs Lx >= "
-                             f"{width + 2 * rlist:.3g} and Lz >= {t + height + 2 * rlist:.3g}; got {Lx:g} x {Lz:g}")
+                             f"{width + 2 * space:.3g} and Lz >= {t + height + 2 * space:.3g}; got {Lx:g} x {Lz:g}")
         _one_of(wet, "A_sw", "theta")
     elif kind == "bridge":
-        _check_bridge(scene, rlist)
+        _check_bridge(scene, space)
     else:
-        _check_slit(scene, rlist)
+        _check_slit(scene, space)
 
 
-def _check_slit(scene, rlist):
+def _check_slit(scene, space):
     fl, box, geo, wet = (scene[s] for s in ("fluid", "box", "geometry", "wetting"))
     if geo["h"] is None:
         raise SceneError("geometry.h: required for geometry.kind = 'slit' (the gap between its walls)")
@@ -370,7 +371,7 @@ def _check_slit(scene, rlist):
     if h < 2 * fl["r_c"]:
         raise SceneError(f"geometry.h: a gap of {h:g} is below 2 r_c = {2 * fl['r_c']:g}: the walls would see each "
                          "other")
-    need_z = h + 2 * t + 4 * rlist
+    need_z = h + 2 * t + 4 * space
     if box["size"][2] < need_z:
         raise SceneError(f"box.size: Lz = {box['size'][2]:g} is too short: needs >= h + 2 wall_thickness + 4 "
                          f"{ROOM} = {need_z:g}")
@@ -383,7 +384,7 @@ def _check_slit(scene, rlist):
     _one_of(wet, "A_sw", "theta")
 
 
-def _check_bridge(scene, rlist):
+def _check_bridge(scene, space):
     fl, box, geo, wet, sh, run, out = (scene[s] for s in ("fluid", "box", "geometry", "wetting", "shear", "run",
                                                            "output"))
     for k in ("L", "h"):
@@ -420,7 +421,7 @@ def _check_bridge(scene, rlist):
         for k in ("gap_compliance",):
             if sh[k] is not None:
                 raise SceneError(f"shear.{k}: only for shear.gap = 'free'")
-    margin = 2 * rlist + 0.5 * h
+    margin = 2 * space + 0.5 * h
     reach = 2 * u_end if released else u_end        # a released pad swings to -u0 as well
     need_x = L + reach + 2 * margin
     if Lx < need_x:
@@ -430,7 +431,7 @@ def _check_bridge(scene, rlist):
     if geo["pad"] == "square" and Ly < L + 2 * margin:
         raise SceneError(f"box.size: Ly = {Ly:g} is too short for square pads: needs >= L + 2 (2 {ROOM} + h/2) = "
                          f"{L + 2 * margin:g}")
-    need_z = h + 2 * t + 4 * rlist
+    need_z = h + 2 * t + 4 * space
     if Lz < need_z:
         raise SceneError(f"box.size: Lz = {Lz:g} is too short: needs >= h + 2 wall_thickness + 4 {ROOM} = "
                          f"{need_z:g}")

@@ -12,6 +12,7 @@ from .forcefield import ForceField, State
 from .integrators import Shardlow
 from .lattice import lattice_fill, spatial_order
 from .neighbours import NeighbourList
+from .scene import BUILD_SKIN
 
 # Wall particles are cut from a periodic liquid sample of about this period, equilibrated
 # for this many steps from a lattice (a fresh lattice melts in a few dozen steps).
@@ -19,10 +20,6 @@ SAMPLE_PERIOD = 6.0
 SAMPLE_STEPS = 300
 # the sample's seed: the run's seed plus this (a sample of its own, reproducible)
 SAMPLE_SEED_OFFSET = 7919
-# the sample's neighbour-list skin, fixed: the list's skin only sets the order of its
-# sums, and so the sample's round-off; a run's run.skin (a speed setting) must not
-# change the walls it is given
-SAMPLE_SKIN = 0.3
 
 
 def tile(sample, period, lo, hi):
@@ -48,7 +45,7 @@ def sample_period(box, spans, rlist):
     return np.maximum(P, 3 * rlist)
 
 
-def liquid_sample(fluid, density, period, seed, dt, skin=SAMPLE_SKIN, steps=SAMPLE_STEPS):
+def liquid_sample(fluid, density, period, seed, dt, skin=BUILD_SKIN, steps=SAMPLE_STEPS):
     """Positions [m, 3] in [0, period) of the liquid `fluid` (a forcefield.Fluid of the
     liquid species alone) at number density `density` in a periodic box `period`, after
     `steps` Shardlow steps of at most dt = 0.01 from a jittered lattice."""

@@ -25,6 +25,15 @@ def fluid_temperature(sim):
     return float((v * v).sum() / (3 * v.shape[0] - 3))
 
 
+def mean_temperature(sim, samples, every):
+    """The mean of `samples` kinetic temperatures, one every `every` steps from here on."""
+    temperatures = []
+    for _ in range(samples):
+        sim.advance(every)
+        temperatures.append(fluid_temperature(sim))
+    return float(np.mean(temperatures))
+
+
 @pytest.mark.parametrize("model, a_sw", [("smooth", -100.0), ("smooth", -40.0), ("smooth", -5.0),
                                          ("particles", -80.0), ("particles", -40.0), ("particles", -5.0)])
 def test_complete_wetting_and_strongly_non_wetting_walls_run_cleanly(a_sw, model):
@@ -36,12 +45,9 @@ def test_complete_wetting_and_strongly_non_wetting_walls_run_cleanly(a_sw, model
     # guard is widened here, and the temperature is tested once the film has formed
     sim = run_steps(DROPLET, 300, f"wetting.A_sw={a_sw}", f"walls.model={model!r}", "run.temperature_tolerance=0.3")
     # ~700 particles: one step's kinetic temperature scatters by 0.03, so take 10 of them
-    temperatures = []
-    for _ in range(10):
-        sim.advance(10)
-        temperatures.append(fluid_temperature(sim))
+    temperature = mean_temperature(sim, 10, 10)
     assert fluid_inside(sim) == 0
-    assert abs(np.mean(temperatures) - 1.0) < 0.1
+    assert abs(temperature - 1.0) < 0.1
     assert np.all(np.isfinite(sim.state.force))
 
 
@@ -71,11 +77,7 @@ def test_larger_time_steps_stay_stable_with_walls(dt, model):
     # 871 particles: one step's kinetic temperature scatters by 0.03 (0.97-1.09 over 6
     # seeds), so take 20 of them over 100 steps (means 0.99-1.07 over 6 seeds; dt = 0.03
     # runs about 3 % warm)
-    temperatures = []
-    for _ in range(20):
-        sim.advance(5)
-        temperatures.append(fluid_temperature(sim))
-    assert abs(np.mean(temperatures) - 1.0) < 0.06
+    assert abs(mean_temperature(sim, 20, 5) - 1.0) < 0.06
 
 
 @pytest.mark.parametrize("model", MODELS)
