@@ -24,8 +24,8 @@ argument that is ``None`` at compile time, so a scene without the many-body term
 thermostat or a virial request gets a kernel in which that code does not exist.
 
 Every kernel reads the half neighbour list nl (a neighbours.NeighbourList: each pair
-once) and adds a pair's contribution to both its particles: colour by colour, the slabs
-of one colour in parallel (they touch disjoint particles), each slab's rows in order,
+once) and adds a pair's contribution to both its particles: colour by colour, the blocks
+of one colour in parallel (they touch disjoint particles), each block's rows in order,
 each row in order.  No two threads write one particle, and each sum runs in the order the
 list fixes, so the results do not depend on the thread count.
 
@@ -36,6 +36,7 @@ axes and inf along the others.
 
 import math
 
+import numba
 import numpy as np
 from numba import njit, prange
 
@@ -103,32 +104,35 @@ def _add_outer(virial, i, c, g, ex, ey, ez):
     virial[i, c + 5] += g * ey * ez
 
 
-def _by_colour(kernel, nl, *args):
-    """kernel(slabs, nl.rows, *args) for the slabs of each colour of the list nl in turn:
-    the order every kernel that adds a pair to both its particles runs in (module docstring)."""
-    for slabs in nl.colours:
-        kernel(slabs, nl.rows, *args)
+def _on_list(kernel, nl, *args):
+    """kernel(blocks, runs, nl.rows, *args): the colours of the list nl in turn, thread t
+    of colour c taking blocks[runs[c, t]:runs[c, t + 1]] (NeighbourList.schedule); the
+    order every kernel that adds a pair to both its particles runs in (module docstring)."""
+    blocks, runs = nl.schedule(numba.get_num_threads())
+    kernel(blocks, runs, nl.rows, *args)
 
 
 @njit(cache=True, parallel=True, fastmath=FASTMATH)
-def _density_colour(slabs, rows, pos, box, half, r_d, kernel, rho):
-    slab_start, members, row_start, row_mid, row_end, index = rows
+def _density_rows(blocks, runs, rows, pos, box, half, r_d, kernel, rho):
+    block_start, members, row_start, row_mid, row_end, index = rows
     inv_rd = 1.0 / r_d
-    for t in prange(slabs.shape[0]):
-        s = slabs[t]
-        for m in range(slab_start[s], slab_start[s + 1]):
-            i = members[m]
-            rho_i = 0.0
-            for k in range(row_start[m], row_mid[m]):  # the pairs within r_d + skin
-                j = index[k]
-                q = _closeness(pos, i, j, box, half, inv_rd)   # about a third of them within r_d
-                if kernel == WARREN:
-                    w = q * q
-                else:
-                    w = (4.0 - 3.0 * q) * q * q * q
-                rho_i += w
-                rho[j] += w
-            rho[i] += rho_i
+    for c in range(runs.shape[0]):  # the colours in turn, the threads within one
+        for t in prange(runs.shape[1] - 1):
+            for u in range(runs[c, t], runs[c, t + 1]):
+                s = blocks[u]
+                for m in range(block_start[s], block_start[s + 1]):
+                    i = members[m]
+                    rho_i = 0.0
+                    for k in range(row_start[m], row_mid[m]):  # the pairs within r_d + skin
+                        j = index[k]
+                        q = _closeness(pos, i, j, box, half, inv_rd)   # about a third of them within r_d
+                        if kernel == WARREN:
+                            w = q * q
+                        else:
+                            w = (4.0 - 3.0 * q) * q * q * q
+                        rho_i += w
+                        rho[j] += w
+                    rho[i] += rho_i
 
 
 def local_density(pos, nl, box, half, r_d, kernel, rho):
@@ -136,7 +140,7 @@ def local_density(pos, nl, box, half, r_d, kernel, rho):
     if r_d > nl.r_inner:
         raise ValueError(f"the neighbour list's inner range {nl.r_inner:g} is shorter than r_d = {r_d:g}")
     rho[:] = 0.0
-    _by_colour(_density_colour, nl, pos, box, half, r_d, kernel, rho)
+    _on_list(_density_rows, nl, pos, box, half, r_d, kernel, rho)
     rho *= 15.0 / (2.0 * math.pi * r_d ** 3) if kernel == WARREN else 105.0 / (16.0 * math.pi * r_d ** 3)
 
 
@@ -163,59 +167,61 @@ def _pair_scalar(pos, vel, species, tag, i, j, box, half, A, rc2, inv_rc, rho, B
 
 
 @njit(cache=True, parallel=True, fastmath=FASTMATH)
-def _pair_colour(slabs, rows, pos, vel, species, tag, box, half, A, r_c, rho, B, r_d, thermo, key, step,
+def _pair_rows(blocks, runs, rows, pos, vel, species, tag, box, half, A, r_c, rho, B, r_d, thermo, key, step,
                  force, virial, wall_from, wall_cons, wall_therm):
-    slab_start, members, row_start, row_mid, row_end, index = rows
+    block_start, members, row_start, row_mid, row_end, index = rows
     rc2 = r_c * r_c
     inv_rc = 1.0 / r_c
     inv_rd = 1.0 / r_d
-    for t in prange(slabs.shape[0]):
-        s = slabs[t]
-        for m in range(slab_start[s], slab_start[s + 1]):
-            i = members[m]
-            fx = 0.0
-            fy = 0.0
-            fz = 0.0
-            for k in range(row_start[m], row_end[m]):
-                j = index[k]
-                if wall_cons is not None:
-                    if force is None and virial is None and i < wall_from and j < wall_from:
-                        continue  # the walls' forces alone: the fluid's own pairs are not needed
-                inside, r, dx, dy, dz, fc, ft = _pair_scalar(pos, vel, species, tag, i, j, box, half, A, rc2,
-                                                             inv_rc, rho, B, inv_rd, thermo, key, step)
-                if not inside:
-                    continue
-                if force is not None:
-                    f = (fc + ft) / r
-                    fx += f * dx
-                    fy += f * dy
-                    fz += f * dz
-                    _add_vector(force, j, -f, dx, dy, dz)
-                if virial is not None:
-                    ex = dx / r
-                    ey = dy / r
-                    ez = dz / r
-                    _add_outer(virial, i, 0, 0.5 * fc * r, ex, ey, ez)
-                    _add_outer(virial, j, 0, 0.5 * fc * r, ex, ey, ez)
-                    if thermo is not None:
-                        _add_outer(virial, i, 6, 0.5 * ft * r, ex, ey, ez)
-                        _add_outer(virial, j, 6, 0.5 * ft * r, ex, ey, ez)
-                if wall_cons is not None:
-                    # the force on the pair's wall particle: +F_ij if it is i, -F_ij if j
-                    if i >= wall_from:
-                        w = i - wall_from
-                        sign = 1.0
-                    elif j >= wall_from:
-                        w = j - wall_from
-                        sign = -1.0
-                    else:
-                        continue
-                    _add_vector(wall_cons, w, sign * fc / r, dx, dy, dz)
-                    _add_vector(wall_therm, w, sign * ft / r, dx, dy, dz)
-            if force is not None:
-                force[i, 0] += fx
-                force[i, 1] += fy
-                force[i, 2] += fz
+    for c in range(runs.shape[0]):  # the colours in turn, the threads within one
+        for t in prange(runs.shape[1] - 1):
+            for u in range(runs[c, t], runs[c, t + 1]):
+                s = blocks[u]
+                for m in range(block_start[s], block_start[s + 1]):
+                    i = members[m]
+                    fx = 0.0
+                    fy = 0.0
+                    fz = 0.0
+                    for k in range(row_start[m], row_end[m]):
+                        j = index[k]
+                        if wall_cons is not None:
+                            if force is None and virial is None and i < wall_from and j < wall_from:
+                                continue  # the walls' forces alone: the fluid's own pairs are not needed
+                        inside, r, dx, dy, dz, fc, ft = _pair_scalar(pos, vel, species, tag, i, j, box, half, A, rc2,
+                                                                     inv_rc, rho, B, inv_rd, thermo, key, step)
+                        if not inside:
+                            continue
+                        if force is not None:
+                            f = (fc + ft) / r
+                            fx += f * dx
+                            fy += f * dy
+                            fz += f * dz
+                            _add_vector(force, j, -f, dx, dy, dz)
+                        if virial is not None:
+                            ex = dx / r
+                            ey = dy / r
+                            ez = dz / r
+                            _add_outer(virial, i, 0, 0.5 * fc * r, ex, ey, ez)
+                            _add_outer(virial, j, 0, 0.5 * fc * r, ex, ey, ez)
+                            if thermo is not None:
+                                _add_outer(virial, i, 6, 0.5 * ft * r, ex, ey, ez)
+                                _add_outer(virial, j, 6, 0.5 * ft * r, ex, ey, ez)
+                        if wall_cons is not None:
+                            # the force on the pair's wall particle: +F_ij if it is i, -F_ij if j
+                            if i >= wall_from:
+                                w = i - wall_from
+                                sign = 1.0
+                            elif j >= wall_from:
+                                w = j - wall_from
+                                sign = -1.0
+                            else:
+                                continue
+                            _add_vector(wall_cons, w, sign * fc / r, dx, dy, dz)
+                            _add_vector(wall_therm, w, sign * ft / r, dx, dy, dz)
+                    if force is not None:
+                        force[i, 0] += fx
+                        force[i, 1] += fy
+                        force[i, 2] += fz
 
 
 def pair_pass(pos, vel, species, tag, nl, box, half, A, r_c, rho, B, r_d, thermo, key, step,
@@ -244,7 +250,7 @@ def pair_pass(pos, vel, species, tag, nl, box, half, A, r_c, rho, B, r_d, thermo
     for out in (force, wall_cons, wall_therm):
         if out is not None:
             out[:] = 0.0
-    _by_colour(_pair_colour, nl, pos, vel, species, tag, box, half, A, r_c, rho, B, r_d, thermo, key, step,
+    _on_list(_pair_rows, nl, pos, vel, species, tag, box, half, A, r_c, rho, B, r_d, thermo, key, step,
                force, virial, wall_from, wall_cons, wall_therm)
 
 
@@ -255,7 +261,7 @@ def potential_energy(pos, species, rows, box, half, A, r_c, rho, B, r_d):
     rho is None for plain DPD; rows: a neighbours.Rows.  A sum with no scatter, so no
     colours: each row adds up into its own slot, in parallel, and the slots are summed in order.
     """
-    slab_start, members, row_start, row_mid, row_end, index = rows
+    block_start, members, row_start, row_mid, row_end, index = rows
     n = pos.shape[0]
     inv_rc = 1.0 / r_c
     e = np.empty(n)
@@ -278,80 +284,82 @@ def potential_energy(pos, species, rows, box, half, A, r_c, rho, B, r_d):
 
 
 @njit(cache=True, parallel=True, fastmath=FASTMATH)
-def _sweep_colour(slabs, rows, pos, vel, tag, box, half, r_c, gamma, kT, dt, key, step, virial, solid_from,
+def _sweep_rows(blocks, runs, rows, pos, vel, tag, box, half, r_c, gamma, kT, dt, key, step, virial, solid_from,
                   wall_impulse):
-    slab_start, members, row_start, row_mid, row_end, index = rows
+    block_start, members, row_start, row_mid, row_end, index = rows
     rc2 = r_c * r_c
     inv_rc = 1.0 / r_c
-    for t in prange(slabs.shape[0]):
-        s = slabs[t]
-        for m in range(slab_start[s], slab_start[s + 1]):
-            i = members[m]
-            # only this row changes v_i while it runs: keep it in registers
-            vix = vel[i, 0]
-            viy = vel[i, 1]
-            viz = vel[i, 2]
-            for k in range(row_start[m], row_end[m]):
-                j = index[k]
-                dx, dy, dz = _separation(pos, i, j, box, half)
-                r2 = dx * dx + dy * dy + dz * dz
-                if r2 >= rc2 or r2 == 0.0:
-                    continue
-                r = math.sqrt(r2)
-                inv_r = 1.0 / r
-                ex = dx * inv_r
-                ey = dy * inv_r
-                ez = dz * inv_r
-                wc = 1.0 - r * inv_rc
-                # relative velocity along e is an Ornstein-Uhlenbeck process of rate
-                # 2 gamma wc^2 (unit masses) and stationary variance 2 kT: solve it exactly
-                q = (vix - vel[j, 0]) * ex + (viy - vel[j, 1]) * ey + (viz - vel[j, 2]) * ez
-                xi = pair_xi(key, step, tag[i], tag[j])
-                if solid_from is not None:
-                    if i >= solid_from or j >= solid_from:
-                        # a wall particle has infinite mass and moves with its solid:
-                        # q relaxes at rate gamma wc^2 to a stationary variance kT, and
-                        # only the fluid particle changes; the wall takes the opposite impulse
-                        a1 = math.exp(-gamma * wc * wc * dt)
-                        dq = q * (a1 - 1.0) + math.sqrt(kT * (1.0 - a1 * a1)) * xi
-                        if i >= solid_from:
-                            _add_vector(vel, j, -dq, ex, ey, ez)
-                            if wall_impulse is not None:
-                                _add_vector(wall_impulse, i, dq, ex, ey, ez)
-                        else:
-                            vix += dq * ex
-                            viy += dq * ey
-                            viz += dq * ez
-                            if wall_impulse is not None:
-                                _add_vector(wall_impulse, j, -dq, ex, ey, ez)
-                        continue
-                a = math.exp(-2.0 * gamma * wc * wc * dt)
-                h = 0.5 * (q * (a - 1.0) + math.sqrt(2.0 * kT * (1.0 - a * a)) * xi)
-                vix += h * ex
-                viy += h * ey
-                viz += h * ez
-                _add_vector(vel, j, -h, ex, ey, ez)
-                if virial is not None:
-                    # the impulse h e over dt is a pair force; r_ij (x) F_ij, half to each
-                    g = 0.5 * h / dt * r
-                    _add_outer(virial, i, 6, g, ex, ey, ez)
-                    _add_outer(virial, j, 6, g, ex, ey, ez)
-            vel[i, 0] = vix
-            vel[i, 1] = viy
-            vel[i, 2] = viz
+    for c in range(runs.shape[0]):  # the colours in turn, the threads within one
+        for t in prange(runs.shape[1] - 1):
+            for u in range(runs[c, t], runs[c, t + 1]):
+                s = blocks[u]
+                for m in range(block_start[s], block_start[s + 1]):
+                    i = members[m]
+                    # only this row changes v_i while it runs: keep it in registers
+                    vix = vel[i, 0]
+                    viy = vel[i, 1]
+                    viz = vel[i, 2]
+                    for k in range(row_start[m], row_end[m]):
+                        j = index[k]
+                        dx, dy, dz = _separation(pos, i, j, box, half)
+                        r2 = dx * dx + dy * dy + dz * dz
+                        if r2 >= rc2 or r2 == 0.0:
+                            continue
+                        r = math.sqrt(r2)
+                        inv_r = 1.0 / r
+                        ex = dx * inv_r
+                        ey = dy * inv_r
+                        ez = dz * inv_r
+                        wc = 1.0 - r * inv_rc
+                        # relative velocity along e is an Ornstein-Uhlenbeck process of rate
+                        # 2 gamma wc^2 (unit masses) and stationary variance 2 kT: solve it exactly
+                        q = (vix - vel[j, 0]) * ex + (viy - vel[j, 1]) * ey + (viz - vel[j, 2]) * ez
+                        xi = pair_xi(key, step, tag[i], tag[j])
+                        if solid_from is not None:
+                            if i >= solid_from or j >= solid_from:
+                                # a wall particle has infinite mass and moves with its solid:
+                                # q relaxes at rate gamma wc^2 to a stationary variance kT, and
+                                # only the fluid particle changes; the wall takes the opposite impulse
+                                a1 = math.exp(-gamma * wc * wc * dt)
+                                dq = q * (a1 - 1.0) + math.sqrt(kT * (1.0 - a1 * a1)) * xi
+                                if i >= solid_from:
+                                    _add_vector(vel, j, -dq, ex, ey, ez)
+                                    if wall_impulse is not None:
+                                        _add_vector(wall_impulse, i, dq, ex, ey, ez)
+                                else:
+                                    vix += dq * ex
+                                    viy += dq * ey
+                                    viz += dq * ez
+                                    if wall_impulse is not None:
+                                        _add_vector(wall_impulse, j, -dq, ex, ey, ez)
+                                continue
+                        a = math.exp(-2.0 * gamma * wc * wc * dt)
+                        h = 0.5 * (q * (a - 1.0) + math.sqrt(2.0 * kT * (1.0 - a * a)) * xi)
+                        vix += h * ex
+                        viy += h * ey
+                        viz += h * ez
+                        _add_vector(vel, j, -h, ex, ey, ez)
+                        if virial is not None:
+                            # the impulse h e over dt is a pair force; r_ij (x) F_ij, half to each
+                            g = 0.5 * h / dt * r
+                            _add_outer(virial, i, 6, g, ex, ey, ez)
+                            _add_outer(virial, j, 6, g, ex, ey, ez)
+                    vel[i, 0] = vix
+                    vel[i, 1] = viy
+                    vel[i, 2] = viz
 
 
 def ou_sweep(nl, pos, vel, tag, r_c, gamma, kT, dt, key, step, virial=None, solid_from=None, wall_impulse=None):
     """One Shardlow sweep: every pair's dissipative+random update over dt, in turn.
 
     The pair updates are applied one after another (each sees the velocities the previous
-    ones left), in the order of the neighbour list nl: colour by colour, the slabs of a
-    colour in parallel (touching disjoint particles), each slab's rows in order.  The
+    ones left), in the order of the neighbour list nl: colour by colour, the blocks of a
+    colour in parallel (touching disjoint particles), each block's rows in order.  The
     result does not depend on the thread count.  Conserves momentum pair by pair.
 
     solid_from : index of the first wall particle (walls are stored after the fluid), or
         None without solids; wall_impulse [n, 3] (or None) accumulates the impulse each
         wall particle takes from the fluid in this sweep.
     """
-    _by_colour(_sweep_colour, nl, pos, vel, tag, nl.box, nl.half, r_c, gamma, kT, dt, key, step, virial, solid_from,
+    _on_list(_sweep_rows, nl, pos, vel, tag, nl.box, nl.half, r_c, gamma, kT, dt, key, step, virial, solid_from,
                wall_impulse)

@@ -1,25 +1,33 @@
 """Verlet neighbour lists with a skin, built from a cell list: each pair once, stored in
 an order that lets every kernel add a pair to both its particles without a race.
 
-The list's *slabs* are the x-columns of the cell grid (each at least r_c + skin wide).
-Particle i of slab s lists the particles j within r_c + skin that are in its own cell
-with j > i, in the 4 cells of its own x-column that lie ahead of its cell (+z, and the
-three at +y), or in the 9 cells of slab s + 1 (wrapping around a periodic x): every
-pair once, in the row of one of its two particles.  Rows are stored slab by slab, in
-increasing particle index within a slab (`Rows`).  Each row holds first the pairs
-within r_inner + skin (r_inner: the many-body density's range r_d), then the others, so
-that the density pass reads only the front of each row.
+The list's *blocks* are pieces of the x-columns of the cell grid (each column at least
+r_c + skin wide), cut along y into runs of at least two cells (`y_blocks`).  Particle i
+lists the particles j within r_c + skin that are in its own cell with j > i, in the 4
+cells of its own x-column that lie ahead of its cell (+z, and the three at +y), or in
+the 9 cells of the next x-column (wrapping around a periodic x): every pair once, in the
+row of one of its two particles.  Rows are stored block by block, in increasing particle
+index within a block (`Rows`).  Each row holds first the pairs within r_inner + skin
+(r_inner: the many-body density's range r_d), then the others, so that the density pass
+reads only the front of each row.
 
 A kernel goes through the rows and adds each pair's contribution to both i and j.  The
-rows of slab s touch the particles of slabs s and s + 1 only, so slabs two apart touch
-disjoint particles: the slabs are coloured (`slab_colours`), and a kernel runs the colours
-in turn, the slabs of one colour in parallel, each slab's rows in order on one thread.
-No two threads write the same particle, and the order of every sum is fixed by the list,
-not by the threads, so a run is bit-for-bit the same on any number of threads.  A
-particle keeps the slab of the last build until the next one, wherever it moves, so the
-colouring holds between builds.  The sums do round according to the list's exact contents
-(skin pairs and slabs included), so a resumed run rebuilds its list from the positions of
-the last build (stored with each checkpoint) rather than from the current ones.
+rows of block (a, b) (x-column a, y-block b) touch the particles of the blocks (a, b),
+(a, b + 1) and (a + 1, b - 1 .. b + 1) only; since a y-block is at least two cells wide,
+two blocks two apart in x or in y touch disjoint particles.  The blocks are coloured by
+the parities of a and b (`block_colours`), and a kernel runs the colours in turn, the
+blocks of one colour in parallel, each block's rows in order on one thread.  No two
+threads write the same particle, and the order of every sum is fixed by the list, not by
+the threads, so a run is bit-for-bit the same on any number of threads.  Which thread
+runs which blocks is decided per build for the thread count at hand (`NeighbourList.
+schedule`): the blocks of a colour are cut into one run per thread of about equal pairs,
+so that a liquid that fills the box unevenly still keeps every thread busy.  Cutting the
+columns along y as well makes these runs fine: x-columns alone gave 7 per colour at
+N = 32,000, which two threads split 4 to 3.  A particle keeps the block of the last build
+until the next one, wherever it moves, so the colouring holds between builds.  The sums
+do round according to the list's exact contents (skin pairs and blocks included), so a
+resumed run rebuilds its list from the positions of the last build (stored with each
+checkpoint) rather than from the current ones.
 
 Cost is linear in N: one counting sort into cells, then a scan of 14 cells per particle
 (half the 27 around it, and its own).  The list is rebuilt when
@@ -34,14 +42,14 @@ from numba import njit, prange
 
 from .kernels import FASTMATH
 
-Rows = namedtuple("Rows", "slab_start members row_start row_mid row_end index")
+Rows = namedtuple("Rows", "block_start members row_start row_mid row_end index")
 Rows.__doc__ = """The half list's arrays as the kernels take them (numba reads a named tuple).
 
-slab_start [nslab + 1], members [n]: the particles of slab s are
-    members[slab_start[s]:slab_start[s + 1]], in increasing index
+block_start [nblock + 1], members [n]: the particles of block s are
+    members[block_start[s]:block_start[s + 1]], in increasing index
 row_start, row_end [n]: the row of members[m] is index[row_start[m]:row_end[m]] (int32
-    particle indices, in the order of the cells scanned); rows of one slab are
-    consecutive, with room left between slabs
+    particle indices, in the order of the cells scanned); rows of one block are
+    consecutive, with room left between blocks
 row_mid [n]: index[row_start[m]:row_mid[m]] are the row's pairs within r_inner + skin at
     the build, the rest lie beyond it
 """
@@ -136,16 +144,16 @@ def _stencils(ncell, periodic, offsets):
 
 
 @njit(cache=True, parallel=True, fastmath=FASTMATH)
-def _scan(pos, box, cell_of, stencil, image, cell_start, cell_members, slab_start, members, segment,
+def _scan(pos, box, cell_of, stencil, image, cell_start, cell_members, block_start, members, segment,
           rlist2, rinner2, solid_from, row_start, row_mid, row_end, index):
-    """Write the rows of slab s into its segment index[segment[s]:segment[s + 1]] (see Rows);
-    returns the entries each slab needs [nslab]: more than its segment is an overflow, the
+    """Write the rows of block s into its segment index[segment[s]:segment[s + 1]] (see Rows);
+    returns the entries each block needs [nblock]: more than its segment is an overflow, the
     entries past the segment's end unwritten.  stencil, image: from _stencils (positions
     along periodic axes in [0, L)).  rinner2: (r_inner + skin)^2, the pairs within it
     first in each row.  solid_from: None, or the first wall particle: two wall
     particles are never paired."""
     n = pos.shape[0]
-    nslab = slab_start.shape[0] - 1
+    nblock = block_start.shape[0] - 1
     # positions in cell order, so that the scan of a cell reads memory in sequence
     spos = np.empty((n, 3))
     for q in prange(n):
@@ -158,12 +166,12 @@ def _scan(pos, box, cell_of, stencil, image, cell_start, cell_members, slab_star
     most = 0
     for c in range(cell_start.shape[0] - 1):
         most = max(most, cell_start[c + 1] - cell_start[c])
-    need = np.empty(nslab, dtype=np.int64)
-    for s in prange(nslab):
+    need = np.empty(nblock, dtype=np.int64)
+    for s in prange(nblock):
         k = segment[s]
         end = segment[s + 1]
         outer = np.empty(most * stencil.shape[1] + 1, dtype=np.int32)
-        for m in range(slab_start[s], slab_start[s + 1]):
+        for m in range(block_start[s], block_start[s + 1]):
             i = members[m]
             ci = cell_of[i]
             row_start[m] = k
@@ -222,8 +230,8 @@ def _max_displacement2(pos, ref, box, inv_box):
 def cell_grid(box, rlist, periodic):
     """Number of cells per axis (each at least rlist wide); at least 3 along periodic axes,
     and an even number of x-columns along a periodic x where there are more than 3: an
-    odd count needs a third colour of one slab (slab_colours), which one thread runs
-    while the others wait.
+    odd count needs a third colour of one column (block_colours), which runs while the
+    other colours wait.
 
     Raises ValueError naming the axis when the box is too small for the interaction range.
     """
@@ -239,24 +247,58 @@ def cell_grid(box, rlist, periodic):
     return ncell
 
 
-def slab_colours(nslab, periodic_x):
-    """The slabs of each colour: slabs of one colour touch disjoint particles.
+def y_blocks(ny, periodic_y):
+    """Edges [nb + 1] of the y-blocks in cells: as many runs as the rule allows of at
+    least two cells each, as even in length as can be, and an even count along a periodic
+    y (so that the blocks' parities alternate across the boundary); one block where the
+    axis has fewer than 4 cells."""
+    nb = max(ny // 2, 1)
+    if periodic_y and nb % 2 == 1:
+        nb -= 1
+    nb = max(nb, 1)
+    return (np.arange(nb + 1, dtype=np.int64) * ny) // nb
 
-    The rows of slab s hold pairs inside s and between s and s + 1, so two slabs two apart
-    are independent.  With periodic x and an odd count, the last slab gets a colour of its own.
+
+def block_colours(nx, nby, periodic_x):
+    """The blocks of each colour (block s = a nby + b: x-column a, y-block b): blocks of
+    one colour touch disjoint particles.
+
+    The rows of block (a, b) hold pairs inside it and with (a, b + 1) and (a + 1, b - 1 ..
+    b + 1); a y-block being at least two cells wide, the cells that (a, b) and (a, b + 2)
+    reach in block b + 1 are different ones, so blocks of one parity of a and of b are
+    independent.  With periodic x and an
+    odd count of columns (3), the last column gets colours of its own; y-blocks come in an
+    even count along a periodic y (y_blocks), or as one block, which has no neighbour but itself.
     """
-    s = np.arange(nslab, dtype=np.int64)
-    if periodic_x and nslab % 2 == 1:
-        return [s[:-1][0::2], s[1::2], s[-1:]]
-    return [s[0::2], s[1::2]]
+    a = np.arange(nx, dtype=np.int64)
+    xs = [a[:-1][0::2], a[1::2], a[-1:]] if periodic_x and nx % 2 == 1 else [a[0::2], a[1::2]]
+    b = np.arange(nby, dtype=np.int64)
+    ys = [b[0::2], b[1::2]] if nby > 1 else [b]
+    return [(x[:, None] * nby + y[None, :]).ravel() for x in xs for y in ys]
+
+
+def balanced_runs(weight, parts):
+    """Edges [parts + 1] that cut a sequence of items of these weights into `parts`
+    consecutive runs of about equal total weight, each cut at the item boundary nearest
+    its share (runs may be empty where there are fewer items than parts)."""
+    c = np.concatenate([[0.0], np.cumsum(weight, dtype=np.float64)])
+    if c[-1] <= 0:
+        c = np.arange(len(weight) + 1, dtype=np.float64)
+    target = c[-1] * np.arange(parts + 1) / parts
+    above = np.minimum(np.searchsorted(c, target, side="left"), len(weight))
+    below = np.maximum(above - 1, 0)
+    edges = np.where(target - c[below] <= c[above] - target, below, above)
+    edges[0], edges[-1] = 0, len(weight)
+    return np.maximum.accumulate(edges).astype(np.int64)
 
 
 class NeighbourList:
-    """Half Verlet list of the pairs closer than r_c + skin, by slab (module docstring).
+    """Half Verlet list of the pairs closer than r_c + skin, by block (module docstring).
 
-    ``rows`` (a Rows) holds the list, ``colours`` the slabs of each colour (slab_colours).
-    The rows of each slab fill a segment of one flat array, of a fixed capacity per
-    particle of the slab, grown when a build overflows it.
+    ``rows`` (a Rows) holds the list, ``colours`` the blocks of each colour (block_colours),
+    ``schedule(threads)`` who runs which of them.  The rows of each block fill a segment of
+    one flat array, of a fixed capacity per particle of the block, grown when a build
+    overflows it.
 
     Parameters
     ----------
@@ -281,9 +323,16 @@ class NeighbourList:
         self.r_list = float(r_cut + skin)
         self.half_skin2 = (0.5 * skin) ** 2
         self.ncell = cell_grid(self.box, self.r_list, self.periodic)
-        self.column_cells = int(self.ncell[1] * self.ncell[2])
         self.stencil, self.image = _stencils(self.ncell, self.periodic, np.array(STENCIL, dtype=np.int64))
-        self.colours = slab_colours(int(self.ncell[0]), bool(self.periodic[0]))
+        edges = y_blocks(int(self.ncell[1]), bool(self.periodic[1]))
+        nby = len(edges) - 1
+        self.nblock = int(self.ncell[0]) * nby
+        # block of each cell (cells x-major, as _cell_of numbers them)
+        yb = np.searchsorted(edges, np.arange(self.ncell[1]), side="right") - 1
+        self.block_of_cell = (np.arange(self.ncell[0])[:, None, None] * nby + yb[None, :, None]
+                              + np.zeros(self.ncell[2], dtype=np.int64)[None, None, :]).ravel()
+        self.colours = block_colours(int(self.ncell[0]), nby, bool(self.periodic[0]))
+        self._schedule = None
         self.rows = None
         self.index = None
         self.per_particle = None
@@ -294,28 +343,46 @@ class NeighbourList:
         n = pos.shape[0]
         cell_of = _cell_of(pos, self.box, self.ncell)
         cell_start, cell_members = _counting_sort(cell_of, int(np.prod(self.ncell)))
-        slab_start, members = _counting_sort(cell_of // self.column_cells, int(self.ncell[0]))
+        block_start, members = _counting_sort(self.block_of_cell[cell_of], self.nblock)
         if self.rows is None or self.rows.row_start.shape[0] != n:
             # 30 % more entries than the pairs of a uniform liquid; grown on overflow
             self.per_particle = 1.3 * self._mean_row(n) / 2
             row_start, row_mid, row_end = (np.empty(n, dtype=np.int64) for _ in range(3))
         else:
             row_start, row_mid, row_end = self.rows.row_start, self.rows.row_mid, self.rows.row_end
-        per_slab = np.diff(slab_start)
+        per_block = np.diff(block_start)
         while True:
-            capacity = (self.per_particle * per_slab).astype(np.int64) + 8
+            capacity = (self.per_particle * per_block).astype(np.int64) + 8
             segment = np.concatenate([[0], np.cumsum(capacity)])
             if self.index is None or self.index.shape[0] < segment[-1]:
                 self.index = np.empty(segment[-1], dtype=np.int32)
-            need = _scan(pos, self.box, cell_of, self.stencil, self.image, cell_start, cell_members, slab_start,
+            need = _scan(pos, self.box, cell_of, self.stencil, self.image, cell_start, cell_members, block_start,
                          members, segment, self.r_list ** 2, self.r_inner2, self.solid_from, row_start, row_mid,
                          row_end, self.index)
             if np.all(need <= capacity):
                 break
-            self.per_particle = 1.125 * float(np.max(need / np.maximum(per_slab, 1)))
-        self.rows = Rows(slab_start, members, row_start, row_mid, row_end, self.index)
+            self.per_particle = 1.125 * float(np.max(need / np.maximum(per_block, 1)))
+        self.rows = Rows(block_start, members, row_start, row_mid, row_end, self.index)
+        # a block's work: its pairs and its particles (the rows' own cost)
+        self.block_work = need + per_block
+        self._schedule = None
         self.ref = np.array(pos, copy=True)
         self.builds += 1
+
+    def schedule(self, threads):
+        """(blocks [nblock], runs [ncolour, threads + 1]): the blocks colour after colour,
+        and thread t of colour c runs blocks[runs[c, t]:runs[c, t + 1]], that colour's
+        blocks cut into `threads` runs of about equal work (balanced_runs).  Only who runs
+        what depends on the thread count, never the order of a sum."""
+        if self._schedule is None or self._schedule[0] != threads:
+            blocks = np.concatenate(self.colours)
+            runs = np.empty((len(self.colours), threads + 1), dtype=np.int64)
+            start = 0
+            for c, b in enumerate(self.colours):
+                runs[c] = start + (balanced_runs(self.block_work[b], threads) if threads > 1 else np.array([0, len(b)]))
+                start += len(b)
+            self._schedule = (threads, blocks, runs)
+        return self._schedule[1], self._schedule[2]
 
     def cell_order(self, pos):
         """Permutation that stores particles cell by cell."""

@@ -59,12 +59,13 @@ def test_kernel_without_thermostat_contains_no_random_number_generator():
     st, nl, ff = sim.state, sim.neighbours, sim.forcefield
     rho = np.ones(st.n)
     out = np.empty_like(st.pos)
-    common = (nl.colours[0], nl.rows, st.pos, st.vel, st.species, st.tag, ff.box, ff.half, ff.A, 1.0, rho, 25.0,
+    blocks, runs = nl.schedule(1)
+    common = (blocks, runs, nl.rows, st.pos, st.vel, st.species, st.tag, ff.box, ff.half, ff.A, 1.0, rho, 25.0,
               0.75)
     mixer = str(int(_M1) - 2 ** 64)  # the SplitMix64 multiplier as LLVM prints it (signed)
     outputs = (out, None, None, None, None)
-    without = _llvm_of_fresh_compile(kernels._pair_colour.py_func, *common, None, ff.key, 0, *outputs)
-    with_thermo = _llvm_of_fresh_compile(kernels._pair_colour.py_func, *common, np.array([4.5, 3.0, 10.0]), ff.key,
+    without = _llvm_of_fresh_compile(kernels._pair_rows.py_func, *common, None, ff.key, 0, *outputs)
+    with_thermo = _llvm_of_fresh_compile(kernels._pair_rows.py_func, *common, np.array([4.5, 3.0, 10.0]), ff.key,
                                          0, *outputs)
     assert mixer in with_thermo
     assert mixer not in without

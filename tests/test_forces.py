@@ -8,7 +8,7 @@ import pytest
 
 from dpdbridge import kernels
 from dpdbridge.forcefield import Fluid, ForceField, State
-from dpdbridge.neighbours import NeighbourList
+from dpdbridge.neighbours import NeighbourList, balanced_runs
 from dpdbridge.rng import pair_xi, seed_key
 
 BOX = np.array([6.0, 6.0, 6.0])
@@ -158,10 +158,10 @@ def test_pair_virial_of_two_particles():
     assert np.abs(total[6:]).max() > 1e-3
 
 
-def _two_in_one_slab(r=0.4):
+def _two_in_one_column(r=0.4):
     e = np.array([1.0, 0.5, -0.3]) / np.linalg.norm([1.0, 0.5, -0.3])
     pos = np.array([[0.3, 3.0, 3.0], [0.3, 3.0, 3.0] - r * e])  # i = 0, j = 1; r_ij = r e
-    pos[:, 0] += 0.6  # both in x-slab 0 of the 4 (width 1.5)
+    pos[:, 0] += 0.6  # both in x-column 0 of the 4 (width 1.5)
     return pos, e
 
 
@@ -171,7 +171,7 @@ def test_shardlow_pair_update_is_the_exact_ornstein_uhlenbeck_step(kT):
     a = exp(-2 gamma w_c^2 dt), split equally between the two; the impulse virial is
     r (q' - q)/(2 dt) e (x) e."""
     r, gamma, dt, step = 0.4, 4.5, 0.01, 7
-    pos, e = _two_in_one_slab(r)
+    pos, e = _two_in_one_column(r)
     vel = np.array([[0.4, -0.2, 0.1], [-0.3, 0.5, 0.2]])
     nl = NeighbourList(BOX, [True] * 3, 1.0, 0.3)
     nl.build(pos)
@@ -190,56 +190,101 @@ def test_shardlow_pair_update_is_the_exact_ornstein_uhlenbeck_step(kT):
     assert np.all(virial[:, :6] == 0)
 
 
-@pytest.mark.parametrize("box_x", [4.0, 5.3, 6.0, 9.2])
-def test_the_list_holds_every_pair_once_and_colours_are_disjoint(box_x):
-    """Even and 3-slab boxes (9.2 would have 7 slabs, made 6); particles moved by up to
-    skin/2 after the build (many across the periodic x boundary), as between two rebuilds:
-    every pair within r_c is in one row, once, and the rows of two slabs of one colour
-    touch disjoint particles."""
-    box = np.array([box_x, 4.5, 4.5])
+# (x, y, periodic y): x-columns and y-blocks of cells 1.3 wide, and the colours they give
+LAYOUTS = {
+    (4.0, 4.5, True): (3, 1, 3),    # 3 columns: a third colour; 3 cells in y: one block
+    (5.3, 4.5, True): (4, 1, 2),
+    (6.0, 4.5, True): (4, 1, 2),
+    (9.2, 4.5, True): (6, 1, 2),    # 7 columns made 6
+    (6.0, 9.2, True): (4, 2, 4),    # 7 cells in y: 3 blocks made 2 (an even count across the boundary)
+    (6.0, 10.5, True): (4, 4, 4),   # 8 cells: 4 blocks of 2
+    (6.0, 9.2, False): (4, 3, 4),   # a closed y: 3 blocks, the two outer ones of one parity
+    (4.0, 13.0, True): (3, 4, 6),   # 10 cells: 5 blocks made 4, beside three x-colours
+}
+
+
+@pytest.mark.parametrize("box_x,box_y,periodic_y", list(LAYOUTS))
+def test_the_list_holds_every_pair_once_and_colours_are_disjoint(box_x, box_y, periodic_y):
+    """Boxes of 3 to 7 columns and 1 to 4 y-blocks; particles moved by up to skin/2 after
+    the build (many across the periodic boundaries), as between two rebuilds: every pair
+    within r_c is in one row, once, and the rows of two blocks of one colour touch
+    disjoint particles."""
+    box = np.array([box_x, box_y, 4.5])
+    periodic = np.array([True, periodic_y, True])
     rng = np.random.default_rng(8)
     n = int(6 * box.prod())
     pos0 = rng.random((n, 3)) * box
-    nl = NeighbourList(box, [True] * 3, 1.0, 0.3, r_inner=0.6)
-    assert nl.ncell[0] == {4.0: 3, 5.3: 4, 6.0: 4, 9.2: 6}[box_x]
+    nl = NeighbourList(box, periodic, 1.0, 0.3, r_inner=0.6)
+    columns, y_blocks, colours = LAYOUTS[(box_x, box_y, periodic_y)]
+    assert (nl.ncell[0], nl.nblock // nl.ncell[0], len(nl.colours)) == (columns, y_blocks, colours)
     nl.build(pos0)
     step = rng.normal(size=(n, 3))
     step *= 0.15 * rng.random((n, 1)) / np.linalg.norm(step, axis=1, keepdims=True)
-    pos = np.mod(pos0 + step, box)
+    pos = pos0 + step
+    pos[:, periodic] = np.mod(pos[:, periodic], box[periodic])
 
     def sep(i, j):
         d = pos[i] - pos[j]
-        return np.linalg.norm(d - box * np.rint(d / box))
+        return np.linalg.norm(d - np.where(periodic, box * np.rint(d / box), 0.0))
 
     r = nl.rows
     visited = []
     inner = []  # the pairs in the rows' front parts (row_start:row_mid) closer than r_inner
-    for slabs in nl.colours:
+    for blocks in nl.colours:
         touched = []
-        for s in slabs:
+        for s in blocks:
             mine = set()
-            for m in range(r.slab_start[s], r.slab_start[s + 1]):
+            for m in range(r.block_start[s], r.block_start[s + 1]):
                 i = r.members[m]
                 mine.add(i)
                 for k in range(r.row_start[m], r.row_end[m]):
                     j = r.index[k]
+                    mine.add(int(j))  # a kernel writes every j of a row, the skin's pairs too
                     if sep(i, j) < 1.0:
                         visited.append((min(i, j), max(i, j)))
-                        mine.add(int(j))
                     if sep(i, j) < 0.6 and k < r.row_mid[m]:
                         inner.append((min(i, j), max(i, j)))
             touched.append(mine)
         for a in range(len(touched)):
             for b in range(a + 1, len(touched)):
-                assert not touched[a] & touched[b], "two slabs of one colour touch the same particle"
+                assert not touched[a] & touched[b], "two blocks of one colour touch the same particle"
     d = pos[:, None, :] - pos[None, :, :]
-    d -= box * np.rint(d / box)
+    d -= np.where(periodic, box * np.rint(d / box), 0.0)
     close = np.argwhere(np.triu((d ** 2).sum(-1) < 1.0, k=1))
     assert len(visited) == len(set(visited)), "a pair is listed twice"
     assert set(visited) == {(int(i), int(j)) for i, j in close}
     closer = np.argwhere(np.triu((d ** 2).sum(-1) < 0.36, k=1))
     assert set(inner) == {(int(i), int(j)) for i, j in closer}, "a pair within r_inner is not in its row's front"
     assert (r.row_mid - r.row_start).sum() < 0.5 * (r.row_end - r.row_start).sum(), "the fronts hold far pairs"
+
+
+def test_balanced_runs_cut_the_work_into_equal_runs():
+    assert list(balanced_runs(np.array([3, 3, 3, 3]), 2)) == [0, 2, 4]
+    assert list(balanced_runs(np.array([5, 1, 1, 1, 1, 1]), 2)) == [0, 1, 6]
+    assert list(balanced_runs(np.array([2, 2]), 4)) == [0, 0, 1, 1, 2]   # more threads than blocks
+    assert list(balanced_runs(np.array([0, 0, 0]), 3)) == [0, 1, 2, 3]   # no work: by count
+    assert list(balanced_runs(np.array([4]), 1)) == [0, 1]
+
+
+def test_two_threads_get_about_half_the_work_of_each_colour():
+    """A liquid filling a third of the box in x (as a bridge does): each colour's blocks,
+    in the colour's order, are cut into runs of about equal work for the thread count asked."""
+    box = np.array([12.0, 12.0, 6.0])
+    rng = np.random.default_rng(3)
+    n = 3000
+    pos = rng.random((n, 3)) * box
+    pos[: 2 * n // 3, 0] = 4.0 + 4.0 * rng.random(2 * n // 3)
+    nl = NeighbourList(box, [True] * 3, 1.0, 0.2)
+    nl.build(pos)
+    for threads in (1, 2):
+        blocks, runs = nl.schedule(threads)
+        assert sorted(blocks) == list(range(nl.nblock)) and runs.shape == (len(nl.colours), threads + 1)
+        start = 0
+        for colour, run in zip(nl.colours, runs):
+            assert list(blocks[run[0]:run[-1]]) == list(colour) and run[0] == start
+            start = run[-1]
+            work = [nl.block_work[blocks[a:b]].sum() for a, b in zip(run[:-1], run[1:])]
+            assert max(work) < 1.35 * sum(work) / threads
 
 
 def reference_pairs(pos, box, r_c, solid_from):
