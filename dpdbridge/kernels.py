@@ -168,7 +168,7 @@ def _pair_scalar(pos, vel, species, tag, i, j, box, half, A, rc2, inv_rc, rho, B
 
 @njit(cache=True, parallel=True, fastmath=FASTMATH)
 def _pair_rows(blocks, runs, rows, pos, vel, species, tag, box, half, A, r_c, rho, B, r_d, thermo, key, step,
-                 force, virial, wall_from, wall_cons, wall_therm):
+               force, virial, wall_from, wall_cons, wall_therm):
     block_start, members, row_start, row_mid, row_end, index = rows
     rc2 = r_c * r_c
     inv_rc = 1.0 / r_c
@@ -251,7 +251,7 @@ def pair_pass(pos, vel, species, tag, nl, box, half, A, r_c, rho, B, r_d, thermo
         if out is not None:
             out[:] = 0.0
     _on_list(_pair_rows, nl, pos, vel, species, tag, box, half, A, r_c, rho, B, r_d, thermo, key, step,
-               force, virial, wall_from, wall_cons, wall_therm)
+             force, virial, wall_from, wall_cons, wall_therm)
 
 
 @njit(cache=True, parallel=True, fastmath=FASTMATH)
@@ -285,7 +285,7 @@ def potential_energy(pos, species, rows, box, half, A, r_c, rho, B, r_d):
 
 @njit(cache=True, parallel=True, fastmath=FASTMATH)
 def _sweep_rows(blocks, runs, rows, pos, vel, tag, box, half, r_c, gamma, kT, dt, key, step, virial, solid_from,
-                  wall_impulse):
+                wall_impulse):
     block_start, members, row_start, row_mid, row_end, index = rows
     rc2 = r_c * r_c
     inv_rc = 1.0 / r_c
@@ -362,4 +362,4 @@ def ou_sweep(nl, pos, vel, tag, r_c, gamma, kT, dt, key, step, virial=None, soli
         wall particle takes from the fluid in this sweep.
     """
     _on_list(_sweep_rows, nl, pos, vel, tag, nl.box, nl.half, r_c, gamma, kT, dt, key, step, virial, solid_from,
-               wall_impulse)
+             wall_impulse)

@@ -20,8 +20,8 @@ blocks of one colour in parallel, each block's rows in order on one thread.  No 
 threads write the same particle, and the order of every sum is fixed by the list, not by
 the threads, so a run is bit-for-bit the same on any number of threads.  Which thread
 runs which blocks is decided per build for the thread count at hand (`NeighbourList.
-schedule`): the blocks of a colour are cut into one run per thread of about equal pairs,
-so that a liquid that fills the box unevenly still keeps every thread busy.  Cutting the
+schedule`): the blocks of a colour are cut into one run per thread of about equal work
+(pairs and particles), so that a liquid that fills the box unevenly still keeps every thread busy.  Cutting the
 columns along y as well makes these runs fine: x-columns alone gave 7 per colour at
 N = 32,000, which two threads split 4 to 3.  A particle keeps the block of the last build
 until the next one, wherever it moves, so the colouring holds between builds.  The sums
@@ -253,9 +253,8 @@ def y_blocks(ny, periodic_y):
     y (so that the blocks' parities alternate across the boundary); one block where the
     axis has fewer than 4 cells."""
     nb = max(ny // 2, 1)
-    if periodic_y and nb % 2 == 1:
+    if periodic_y and nb % 2 == 1 and nb > 1:
         nb -= 1
-    nb = max(nb, 1)
     return (np.arange(nb + 1, dtype=np.int64) * ny) // nb
 
 
@@ -266,9 +265,9 @@ def block_colours(nx, nby, periodic_x):
     The rows of block (a, b) hold pairs inside it and with (a, b + 1) and (a + 1, b - 1 ..
     b + 1); a y-block being at least two cells wide, the cells that (a, b) and (a, b + 2)
     reach in block b + 1 are different ones, so blocks of one parity of a and of b are
-    independent.  With periodic x and an
-    odd count of columns (3), the last column gets colours of its own; y-blocks come in an
-    even count along a periodic y (y_blocks), or as one block, which has no neighbour but itself.
+    independent.  With periodic x and an odd count of columns (3), the last column gets
+    colours of its own; y-blocks come in an even count along a periodic y (y_blocks), or
+    as one block, which has no neighbour but itself.
     """
     a = np.arange(nx, dtype=np.int64)
     xs = [a[:-1][0::2], a[1::2], a[-1:]] if periodic_x and nx % 2 == 1 else [a[0::2], a[1::2]]
@@ -327,11 +326,15 @@ class NeighbourList:
         edges = y_blocks(int(self.ncell[1]), bool(self.periodic[1]))
         nby = len(edges) - 1
         self.nblock = int(self.ncell[0]) * nby
-        # block of each cell (cells x-major, as _cell_of numbers them)
+        # block of each cell (cells x-major, as _cell_of numbers them: the nz cells of one
+        # (x, y) column in a row)
         yb = np.searchsorted(edges, np.arange(self.ncell[1]), side="right") - 1
-        self.block_of_cell = (np.arange(self.ncell[0])[:, None, None] * nby + yb[None, :, None]
-                              + np.zeros(self.ncell[2], dtype=np.int64)[None, None, :]).ravel()
+        self.block_of_cell = np.repeat((np.arange(self.ncell[0])[:, None] * nby + yb[None, :]).ravel(),
+                                       self.ncell[2])
         self.colours = block_colours(int(self.ncell[0]), nby, bool(self.periodic[0]))
+        # the blocks colour after colour; colour c is block_order[colour_edges[c]:colour_edges[c + 1]]
+        self.block_order = np.concatenate(self.colours)
+        self.colour_edges = np.cumsum([0] + [len(b) for b in self.colours])
         self._schedule = None
         self.rows = None
         self.index = None
@@ -375,14 +378,11 @@ class NeighbourList:
         blocks cut into `threads` runs of about equal work (balanced_runs).  Only who runs
         what depends on the thread count, never the order of a sum."""
         if self._schedule is None or self._schedule[0] != threads:
-            blocks = np.concatenate(self.colours)
-            runs = np.empty((len(self.colours), threads + 1), dtype=np.int64)
-            start = 0
-            for c, b in enumerate(self.colours):
-                runs[c] = start + (balanced_runs(self.block_work[b], threads) if threads > 1 else np.array([0, len(b)]))
-                start += len(b)
-            self._schedule = (threads, blocks, runs)
-        return self._schedule[1], self._schedule[2]
+            e = self.colour_edges
+            runs = np.array([e[c] + balanced_runs(self.block_work[self.block_order[e[c]:e[c + 1]]], threads)
+                             for c in range(len(self.colours))], dtype=np.int64)
+            self._schedule = (threads, runs)
+        return self.block_order, self._schedule[1]
 
     def cell_order(self, pos):
         """Permutation that stores particles cell by cell."""
