@@ -189,8 +189,9 @@ SCHEMA = {
                           choices=("shardlow", "mvv")),
         "lambda": Key("float", None, "Groot-Warren lambda, 0.5 when not given (mvv only: an error with shardlow)",
                       optional=True, low=0.0, high=1.0),
-        "skin": Key("float", 0.2, "neighbour-list skin (a speed setting only: the list is rebuilt whenever a "
-                    "particle has moved skin/2, so it always holds every pair within r_c)", positive=True),
+        "skin": Key("float", 0.2, "neighbour-list skin (a speed setting only: the list is rebuilt before two "
+                    "particles it does not pair can have moved skin closer, so it always holds every pair "
+                    "within r_c)", positive=True),
         "equilibration": Key("int", 0, "steps before observables are sampled (and before the temperature "
                              "is checked)", low=0),
         "fidelity": Key("str", None, "bridge: a preset of the knobs that trade accuracy for time (see "

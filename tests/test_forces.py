@@ -258,6 +258,97 @@ def test_the_list_holds_every_pair_once_and_colours_are_disjoint(box_x, box_y, p
     assert (r.row_mid - r.row_start).sum() < 0.5 * (r.row_end - r.row_start).sum(), "the fronts hold far pairs"
 
 
+def _listed(nl):
+    i, j = nl.pair_indices()
+    return {(min(a, b), max(a, b)) for a, b in zip(i.tolist(), j.tolist())}
+
+
+def _close_pairs(pos, box, r):
+    """Every pair i < j closer than r (periodic box)."""
+    from scipy.spatial import cKDTree
+    return {(int(a), int(b)) for a, b in cKDTree(np.mod(pos, box), boxsize=box).query_pairs(r, output_type="ndarray")}
+
+
+def test_a_liquid_keeps_every_pair_within_r_c_listed_between_rebuilds():
+    """A liquid at kT = 1, step by step for 80 steps (about 25 rebuilds): after each update
+    every pair within r_c (brute force) is in the list, and within r_d in its row's front."""
+    from dpdbridge.commands.bench import bench_scene
+    from dpdbridge.simulation import Simulation
+    sim = Simulation(bench_scene(2000, "warren", "shardlow", 1))
+    nl, st, box = sim.neighbours, sim.state, sim.box
+    builds = nl.builds
+    for _ in range(80):
+        sim.advance(1)
+        r = nl.rows
+        i, j = nl.pair_indices()
+        length = r.row_end - r.row_start
+        k = np.arange(length.sum()) - np.repeat(np.cumsum(length) - length, length)  # place in its row
+        front = k < np.repeat(r.row_mid - r.row_start, length)
+        pairs = np.sort(np.stack([i, j], axis=1), axis=1)
+        assert _close_pairs(st.pos, box, 1.0) <= set(map(tuple, pairs.tolist())), "a pair within r_c is not listed"
+        assert _close_pairs(st.pos, box, 0.75) <= set(map(tuple, pairs[front].tolist())), \
+            "a pair within r_d is not in its row's front"
+    assert nl.builds - builds > 15
+
+
+def test_a_large_liquid_keeps_its_list_longer_than_the_usual_verlet_test():
+    """30,000 particles, each moving at a velocity drawn from the Maxwell distribution at
+    kT = 1: the usual test rebuilds once the fastest has gone skin/2; this list is kept
+    more than a tenth longer, and holds every pair within r_c until it is rebuilt."""
+    box = np.array([17.0, 17.0, 17.0])
+    rng = np.random.default_rng(11)
+    pos0 = rng.random((30000, 3)) * box
+    vel = rng.normal(size=pos0.shape)
+    nl = NeighbourList(box, [True] * 3, 1.0, 0.2)
+    nl.build(pos0)
+    usual = 0.1 / np.linalg.norm(vel, axis=1).max()
+    t = usual
+    while nl.builds == 1:
+        t += 0.02 * usual
+        pos = pos0 + vel * t
+        nl.update(pos)
+    assert t > 1.1 * usual  # 1.14 with this seed
+    kept = pos0 + vel * (t - 0.02 * usual)  # the last positions it was kept for
+    nl = NeighbourList(box, [True] * 3, 1.0, 0.2)
+    nl.build(pos0)
+    nl.update(kept)
+    assert nl.builds == 1 and _close_pairs(kept, box, 1.0) <= _listed(nl)
+
+
+def test_the_list_is_rebuilt_when_two_particles_may_meet_unlisted_and_kept_otherwise():
+    """Cells 1.5 wide (r_c 1, skin 0.3): two particles at r_c + skin + 0.01 that each move
+    0.16 towards the other force a rebuild (0.16 and 0.13 do not, nor 0.3 alone); particles in cells two
+    apart along x and y may move 0.27 each; two wall particles never need each other."""
+    box = np.array([9.0, 9.0, 9.0])
+    rng = np.random.default_rng(4)
+    far = rng.random((40, 3)) * np.array([9.0, 9.0, 3.0]) + np.array([0.0, 0.0, 6.0])  # still, at z > 6
+
+    def kept(pos, moves, solid_from=None):
+        nl = NeighbourList(box, [True] * 3, 1.0, 0.3, solid_from=solid_from)
+        nl.build(pos)
+        builds = nl.builds
+        moved = pos + moves
+        nl.update(moved)
+        if nl.builds == builds:  # kept: it must still hold every pair within r_c (not of two walls)
+            walls = len(pos) if solid_from is None else solid_from
+            assert {(i, j) for i, j in _close_pairs(moved, box, 1.0) if i < walls} <= _listed(nl)
+        return nl.builds == builds
+
+    x = np.array([1.0, 0.0, 0.0])
+    two = np.array([[2.2, 2.2, 2.2], [2.2 + 1.31, 2.2, 2.2]])
+    pos = np.vstack([two, far])
+    still = np.zeros_like(pos)
+    assert not kept(pos, np.vstack([[0.16 * x, -0.16 * x], still[2:]]))  # would meet at 0.99
+    assert kept(pos, np.vstack([[0.3 * x, 0 * x], still[2:]]))           # one alone: 1.01 apart
+    assert kept(pos, np.vstack([[0.16 * x, -0.13 * x], still[2:]]))      # 1.02 apart
+    diagonal = np.vstack([[[0.75, 0.75, 2.2], [3.75, 3.75, 2.2]], far])  # cells (0, 0) and (2, 2)
+    e = np.array([1.0, 1.0, 0.0]) / np.sqrt(2.0)
+    assert kept(diagonal, np.vstack([[0.27 * e, -0.27 * e], still[2:]]))
+    # the same two as wall particles (stored after the fluid): never paired, never a rebuild
+    walls = np.vstack([far, two])
+    assert kept(walls, np.vstack([still[2:], [0.16 * x, -0.16 * x]]), solid_from=len(far))
+
+
 def test_balanced_runs_cut_the_work_into_equal_runs():
     assert list(balanced_runs(np.array([3, 3, 3, 3]), 2)) == [0, 2, 4]
     assert list(balanced_runs(np.array([5, 1, 1, 1, 1, 1]), 2)) == [0, 1, 6]

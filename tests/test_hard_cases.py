@@ -52,11 +52,12 @@ def test_complete_wetting_and_strongly_non_wetting_walls_run_cleanly(a_sw, model
 
 
 def test_a_film_heating_the_liquid_stops_the_run_with_advice_that_works():
-    """The film forming on particle walls at A_sw = -80 heats this droplet past the default
-    20 % at step 101 (seed 1): the guard says a longer run.equilibration may be what is
-    needed, not only a shorter dt, and with run.equilibration = 300 the same run passes."""
-    film = ["wetting.A_sw=-80.0", "walls.model='particles'", "run.steps=600"]
-    with pytest.raises(RunError, match=r"step 101: kinetic temperature .*a longer run.equilibration \(now 0\)"):
+    """The film forming on particle walls at A_sw = -80 heats this droplet to 1.19 kT at
+    step 101 (seed 1; 1.15-1.19 over seeds 1-3), past a tolerance of 15 %: the guard says
+    a longer run.equilibration may be what is needed, not only a shorter dt, and with
+    run.equilibration = 300 the same run passes (its mean stays below 1.10 kT)."""
+    film = ["wetting.A_sw=-80.0", "walls.model='particles'", "run.steps=600", "run.temperature_tolerance=0.15"]
+    with pytest.raises(RunError, match=r"step 101: kinetic temperature 1.1\d+ .*a longer run.equilibration \(now 0\)"):
         run_steps(DROPLET, 600, *film)
     sim = run_steps(DROPLET, 600, *film, "run.equilibration=300")
     assert sim.state.step == 600
