@@ -118,16 +118,20 @@ STENCIL = ((0, 0, 0), (0, 0, 1), (0, 1, -1), (0, 1, 0), (0, 1, 1)) + tuple(
 
 @njit(cache=True)
 def _stencils(ncell, periodic, offsets):
-    """(cells [nc, k], image [nc, k, 3]): for each cell, the cells its particles' rows scan
-    (offsets, e.g. STENCIL), in increasing index order, -1 where a cell lies outside a
-    non-periodic box; and the periodic image each lies in (-1, 0, +1 along each axis: a
-    neighbour's coordinates plus image x box are its position next to the cell)."""
+    """(cells [nc, k], image [nc, k, 3], side [nc, k, 3]): for each cell, the cells its
+    particles' rows scan (offsets, e.g. STENCIL), in increasing index order, -1 where a
+    cell lies outside a non-periodic box; the periodic image each lies in (-1, 0, +1 along
+    each axis: a neighbour's coordinates plus image x box are its position next to the
+    cell); and its offset plus one along each axis (0: the cell below, 1: the same
+    layer, 2: the cell above)."""
     nc = ncell[0] * ncell[1] * ncell[2]
     st = np.full((nc, offsets.shape[0]), -1, dtype=np.int64)
     image = np.zeros((nc, offsets.shape[0], 3), dtype=np.int8)
+    side = np.ones((nc, offsets.shape[0], 3), dtype=np.int8)
     c0s = np.empty(3, dtype=np.int64)
     cs = np.empty(3, dtype=np.int64)
     im = np.empty((offsets.shape[0], 3), dtype=np.int8)
+    off = np.empty((offsets.shape[0], 3), dtype=np.int8)
     for cx0 in range(ncell[0]):
         for cy0 in range(ncell[1]):
             for cz0 in range(ncell[2]):
@@ -141,23 +145,28 @@ def _stencils(ncell, periodic, offsets):
                         inside &= cs[d] >= 0
                     if inside:
                         st[c0, k] = (cs[0] * ncell[1] + cs[1]) * ncell[2] + cs[2]
+                        for d in range(3):
+                            off[k, d] = offsets[o, d] + 1
                         k += 1
                 order = np.argsort(st[c0, :k])
                 for t in range(k):
                     image[c0, t] = im[order[t]]
+                    side[c0, t] = off[order[t]]
                 st[c0, :k] = st[c0, :k][order]
-    return st, image
+    return st, image, side
 
 
 @njit(cache=True, parallel=True, fastmath=FASTMATH)
-def _scan(pos, box, cell_of, stencil, image, cell_start, cell_members, block_start, members, segment,
+def _scan(pos, box, ncell, cell_of, stencil, image, side, cell_start, cell_members, block_start, members, segment,
           rlist2, rinner2, solid_from, row_start, row_mid, row_end, index):
     """Write the rows of block s into its segment index[segment[s]:segment[s + 1]] (see Rows);
     returns the entries each block needs [nblock]: more than its segment is an overflow, the
     entries past the segment's end unwritten.  stencil, image: from _stencils (positions
     along periodic axes in [0, L)).  rinner2: (r_inner + skin)^2, the pairs within it
     first in each row.  solid_from: None, or the first wall particle: two wall
-    particles are never paired."""
+    particles are never paired.  A cell whose nearest point lies beyond r_c + skin of
+    particle i is not scanned (about a third of the 14 are, in a cubic grid just wider
+    than r_c + skin): none of its particles could be kept, so the rows are the same."""
     n = pos.shape[0]
     nblock = block_start.shape[0] - 1
     # positions in cell order, so that the scan of a cell reads memory in sequence
@@ -173,18 +182,33 @@ def _scan(pos, box, cell_of, stencil, image, cell_start, cell_members, block_sta
     for c in range(cell_start.shape[0] - 1):
         most = max(most, cell_start[c + 1] - cell_start[c])
     need = np.empty(nblock, dtype=np.int64)
+    width = box / ncell
+    # a cell is skipped where its squared distance exceeds this (the margin, far above
+    # rounding, keeps every cell that might hold a pair)
+    skip2 = rlist2 * (1.0 + 1e-9)
     for s in prange(nblock):
         k = segment[s]
         end = segment[s + 1]
         outer = np.empty(most * stencil.shape[1] + 1, dtype=np.int32)
+        gap2 = np.zeros((3, 3))  # [axis, side]: squared distance from i to the layer of cells there
         for m in range(block_start[s], block_start[s + 1]):
             i = members[m]
             ci = cell_of[i]
             row_start[m] = k
             nout = 0
+            cd = ci
+            for d in range(2, -1, -1):
+                lo = (cd % ncell[d]) * width[d]
+                cd //= ncell[d]
+                below = max(pos[i, d] - lo, 0.0)
+                above = max(lo + width[d] - pos[i, d], 0.0)
+                gap2[d, 0] = below * below
+                gap2[d, 2] = above * above
             for t in range(stencil.shape[1]):
                 c = stencil[ci, t]
                 if c < 0:
+                    continue
+                if gap2[0, side[ci, t, 0]] + gap2[1, side[ci, t, 1]] + gap2[2, side[ci, t, 2]] > skip2:
                     continue
                 # i's position seen from the image of cell c next to its own
                 xi = pos[i, 0] - image[ci, t, 0] * box[0]
@@ -385,7 +409,7 @@ class NeighbourList:
         keep = limit < self.far
         self.near, self.near_limit = np.array(NEAR, dtype=np.int64)[keep], limit[keep]
         self.moved = None
-        self.stencil, self.image = _stencils(self.ncell, self.periodic, np.array(STENCIL, dtype=np.int64))
+        self.stencil, self.image, self.side = _stencils(self.ncell, self.periodic, np.array(STENCIL, dtype=np.int64))
         edges = y_blocks(int(self.ncell[1]), bool(self.periodic[1]))
         nby = len(edges) - 1
         self.nblock = int(self.ncell[0]) * nby
@@ -422,9 +446,9 @@ class NeighbourList:
             segment = np.concatenate([[0], np.cumsum(capacity)])
             if self.index is None or self.index.shape[0] < segment[-1]:
                 self.index = np.empty(segment[-1], dtype=np.int32)
-            need = _scan(pos, self.box, cell_of, self.stencil, self.image, cell_start, cell_members, block_start,
-                         members, segment, self.r_list ** 2, self.r_inner2, self.solid_from, row_start, row_mid,
-                         row_end, self.index)
+            need = _scan(pos, self.box, self.ncell, cell_of, self.stencil, self.image, self.side, cell_start,
+                         cell_members, block_start, members, segment, self.r_list ** 2, self.r_inner2,
+                         self.solid_from, row_start, row_mid, row_end, self.index)
             if np.all(need <= capacity):
                 break
             self.per_particle = 1.125 * float(np.max(need / np.maximum(per_block, 1)))

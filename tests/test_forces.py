@@ -248,6 +248,12 @@ def test_the_list_holds_every_pair_once_and_colours_are_disjoint(box_x, box_y, p
         for a in range(len(touched)):
             for b in range(a + 1, len(touched)):
                 assert not touched[a] & touched[b], "two blocks of one colour touch the same particle"
+    d0 = pos0[:, None, :] - pos0[None, :, :]
+    d0 -= np.where(periodic, box * np.rint(d0 / box), 0.0)
+    at_build = np.argwhere(np.triu((d0 ** 2).sum(-1) < 1.3 ** 2, k=1))
+    i, j = nl.pair_indices()
+    assert sorted(zip(np.minimum(i, j).tolist(), np.maximum(i, j).tolist())) == sorted(map(tuple, at_build.tolist())), \
+        "the list does not hold exactly the pairs within r_c + skin at the build"
     d = pos[:, None, :] - pos[None, :, :]
     d -= np.where(periodic, box * np.rint(d / box), 0.0)
     close = np.argwhere(np.triu((d ** 2).sum(-1) < 1.0, k=1))
