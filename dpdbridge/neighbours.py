@@ -165,8 +165,8 @@ def _scan(pos, box, ncell, cell_of, stencil, image, side, cell_start, cell_membe
     along periodic axes in [0, L)).  rinner2: (r_inner + skin)^2, the pairs within it
     first in each row.  solid_from: None, or the first wall particle: two wall
     particles are never paired.  A cell whose nearest point lies beyond r_c + skin of
-    particle i is not scanned (about a third of the 14 are, in a cubic grid just wider
-    than r_c + skin): none of its particles could be kept, so the rows are the same."""
+    particle i is not scanned (about 4 of the 14, in a cubic grid just wider than
+    r_c + skin): none of its particles could be kept, so the rows are the same."""
     n = pos.shape[0]
     nblock = block_start.shape[0] - 1
     # positions in cell order, so that the scan of a cell reads memory in sequence
@@ -299,9 +299,10 @@ def near_limits(cell, r_cut, skin, offsets):
 
     A pair the build did not list was at least r_c + skin apart, so it stays beyond r_c
     while its two displacements add up to less than skin.  Two cells with a cell between
-    them along some axis have a gap G between them, a sum of squares over the axes of
-    the cells' widths between, and their particles stay apart while they move less than
-    G - r_c in all, which is more than the skin (each cell is at least r_c + skin wide)."""
+    them along some axis are a gap G apart (the root of the sum over the axes of the
+    squared widths of the cells between them), and their particles stay beyond r_c
+    while they move less than G - r_c in all, which is at least the skin (each cell is
+    at least r_c + skin wide)."""
     cell = np.asarray(cell, dtype=np.float64)
     gap = np.sqrt(((np.maximum(np.abs(np.asarray(offsets)) - 1, 0) * cell) ** 2).sum(axis=1))
     limit = np.where(gap > 0, np.maximum(gap - r_cut, skin), skin)

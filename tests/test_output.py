@@ -80,6 +80,16 @@ def test_bench_of_a_scene_sets_it_beside_the_bulk_and_splits_its_time_by_part(tm
     assert "the scene costs" in bench.format_scene(r)
 
 
+def test_bench_against_times_two_sizes_in_alternating_chunks_and_refuses_what_it_ignores():
+    from dpdbridge.commands import bench, cli
+    r = bench.run_against(600, 1800, 1, rounds=4, seconds=0.05, relax=5)
+    assert r["particles"] == [600, 1800] and r["rounds"] == 4 and len(r["ratio_rounds"]) == 4
+    assert r["ratio_quartiles"][0] <= r["ratio_median"] <= r["ratio_quartiles"][1] and r["ratio_median"] > 0
+    assert all(x > 0 for x in r["particle_steps_per_s"]) and min(r["steps_per_chunk"]) >= 10 and r["ratio_of_totals"] > 0
+    assert "1800 against 600 particles" in bench.format_against(r)
+    assert cli.main(["bench", "--particles", "600", "--against", "1800", "--profile"]) == 2
+
+
 def _bridge_run(tmp_path):
     """A short sheared bridge with frames every 50 steps: more frames (29) than u-steps (3)."""
     from dpdbridge import scene as scenes, simulation

@@ -1,6 +1,8 @@
 """``dpdbridge bench``: throughput and memory of the periodic bulk liquid, and (--profile)
 the cost of each kernel of the step; with --scene, a scene's run against the bulk liquid
-of as many particles, measured in the same process, and its cost by part.
+of as many particles, measured in the same process, and its cost by part; with
+--against N2, the cost per particle-step of a bulk liquid of N2 particles against one of
+--particles, in alternating chunks in one process.
 
 Builds a bulk liquid of the default model at rho = 6.05 with N particles, relaxes it
 briefly, then times repeated chunks of steps and reports the median particle-steps per
@@ -22,6 +24,7 @@ import numpy as np
 
 from .. import kernels, scene as scenes
 from ..simulation import Simulation, set_threads
+from .errors import CommandError
 
 RHO = 6.05
 
@@ -145,6 +148,47 @@ def run(n, threads, kernel="warren", steps=0, integrator="shardlow", chunks=5, r
     return result
 
 
+def run_against(n, other, threads, kernel="warren", integrator="shardlow", rounds=12, seconds=2.0, relax=50,
+                overrides=()):
+    """The cost per particle-step of a bulk liquid of `other` particles against one of n,
+    measured in one process: chunks of about `seconds` of each, alternating (A B, then
+    B A), and the ratio of their rates taken round by round.  A machine whose speed
+    swings from one second to the next moves both sides of a round alike, which runs in
+    separate processes minutes apart do not see.  The rounds' median ratio is the
+    flatness of the cost in N (1: flat; below 1, `other` costs more per particle-step)."""
+    threads = set_threads(threads)
+    sims = [Simulation(bench_scene(m, kernel, integrator, threads, overrides)) for m in (n, other)]
+    for sim in sims:
+        sim.advance(relax)
+    # at least 10 steps a chunk: a chunk of 2 holds 0 or 1 list builds (one every ~3 steps),
+    # which would scatter its time by a third
+    steps = [max(10, int(seconds * _steps_per_s(sim, 2))) for sim in sims]
+    rates = [[], []]
+    for r in range(rounds):
+        for k in ((0, 1) if r % 2 == 0 else (1, 0)):
+            rates[k].append(sims[k].state.n * _steps_per_s(sims[k], steps[k]))
+    ratio = np.array(rates[1]) / np.array(rates[0])
+    # all rounds together: total particle-steps over total time, each size
+    whole = [sims[k].state.n * steps[k] * rounds / np.sum(sims[k].state.n * steps[k] / np.array(rates[k]))
+             for k in (0, 1)]
+    return {"particles": [s.state.n for s in sims], "threads": threads, "kernel": kernel, "integrator": integrator,
+            "steps_per_chunk": steps, "rounds": rounds,
+            "particle_steps_per_s": [float(np.median(x)) for x in rates],
+            "ratio_median": float(np.median(ratio)), "ratio_quartiles": [float(q) for q in np.quantile(ratio, [0.25, 0.75])],
+            "ratio_rounds": [float(x) for x in ratio], "ratio_of_totals": float(whole[1] / whole[0]),
+            "neighbour_builds_per_step": [s.neighbours.builds / s.state.step for s in sims]}
+
+
+def format_against(r):
+    (a, b), (ra, rb) = r["particles"], r["particle_steps_per_s"]
+    lo, hi = r["ratio_quartiles"]
+    return (f"{b} against {a} particles, {r['threads']} thread(s), {r['kernel']} kernel, {r['integrator']}: "
+            f"{rb / 1e6:.3f} and {ra / 1e6:.3f} M particle-steps/s (medians of {r['rounds']} alternating chunks of "
+            f"{r['steps_per_chunk'][1]} and {r['steps_per_chunk'][0]} steps); rate ratio, round by round: median "
+            f"{r['ratio_median']:.3f} (quartiles {lo:.3f}-{hi:.3f}), a cost per particle-step "
+            f"{100 * (1 / r['ratio_median'] - 1):+.1f} % at {b}; all rounds together {r['ratio_of_totals']:.3f}")
+
+
 # the parts of a step, by the module whose Python code calls the compiled kernels (a
 # numba call's time counts to its caller)
 PARTS = {"pair forces, density, integrator": ("kernels", "integrators", "forcefield"),
@@ -230,6 +274,15 @@ def main(args):
     if args.scene:
         result = run_scene(args.scene, args.threads, args.set or [], args.steps)
         print(json.dumps(result, indent=2) if args.json else format_scene(result))
+        return 0
+    if args.against:
+        given = [flag for flag, on in (("--scene", args.scene), ("--profile", args.profile), ("--steps", args.steps))
+                 if on]
+        if given:
+            raise CommandError(f"bench --against times two bulk liquids in chunks of its own: it takes no {given[0]}")
+        result = run_against(args.particles, args.against, args.threads, args.kernel, args.integrator,
+                             rounds=args.rounds, overrides=args.set or [])
+        print(json.dumps(result, indent=2) if args.json else format_against(result))
         return 0
     result = run(args.particles, args.threads, args.kernel, args.steps, args.integrator, profile=args.profile,
                  overrides=args.set or [])
