@@ -163,7 +163,7 @@ def _workflow_parsers(sub):
                    help="override a key of the scene timed, e.g. run.skin=0.2 (the bulk liquid's, or --scene's)")
     b.add_argument("--against", type=int, default=0, metavar="N2",
                    help="time a bulk liquid of N2 particles beside that of --particles instead, in alternating "
-                        "chunks of about 2 s in one process, and report the ratio of their rates round by round "
+                        "chunks of about 2 s (10 steps at least) in one process, and report the ratio of their rates round by round "
                         "(the cost's flatness in N on a machine whose speed swings)")
     b.add_argument("--rounds", type=int, default=12, help="with --against: rounds of one chunk each (default 12)")
     b.add_argument("--json", action="store_true")
