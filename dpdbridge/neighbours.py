@@ -99,6 +99,14 @@ def _counting_sort(key, nbins):
 
 
 @njit(cache=True, inline="always")
+def _cell_coords(c, ncell, out):
+    """out[:] = the (x, y, z) cell coordinates of flat cell index c (numbered as _cell_of does)."""
+    for d in range(2, -1, -1):
+        out[d] = c % ncell[d]
+        c //= ncell[d]
+
+
+@njit(cache=True, inline="always")
 def _neighbour_cell(c0, d, ncell, periodic):
     """(index, image) of cell c0+d along one axis: index -1 if it lies outside a
     non-periodic box; image -1, 0 or +1, the periodic image the cell lies in."""
@@ -191,15 +199,15 @@ def _scan(pos, box, ncell, cell_of, stencil, image, side, cell_start, cell_membe
         end = segment[s + 1]
         outer = np.empty(most * stencil.shape[1] + 1, dtype=np.int32)
         gap2 = np.zeros((3, 3))  # [axis, side]: squared distance from i to the layer of cells there
+        cell = np.empty(3, dtype=np.int64)
         for m in range(block_start[s], block_start[s + 1]):
             i = members[m]
             ci = cell_of[i]
             row_start[m] = k
             nout = 0
-            cd = ci
-            for d in range(2, -1, -1):
-                lo = (cd % ncell[d]) * width[d]
-                cd //= ncell[d]
+            _cell_coords(ci, ncell, cell)
+            for d in range(3):
+                lo = cell[d] * width[d]
                 below = max(pos[i, d] - lo, 0.0)
                 above = max(lo + width[d] - pos[i, d], 0.0)
                 gap2[d, 0] = below * below
@@ -269,12 +277,12 @@ def _pairs_may_meet(moved, skin, cell_of, cell_start, cell_members, ncell, perio
     i that moved more than skin/2, and a j in a cell at offsets[o] of i's cell (the cells
     of the last build), with moved[i] + moved[j] > limit[o].  The caller has checked that
     no two particles farther apart than the offsets reach can have met."""
+    c0 = np.empty(3, dtype=np.int64)
     c = np.empty(3, dtype=np.int64)
     for i in range(moved.shape[0]):
         if moved[i] <= 0.5 * skin:
             continue  # a pair of two such particles has come at most skin closer
-        ci = cell_of[i]
-        c0 = np.array([ci // (ncell[1] * ncell[2]), (ci // ncell[2]) % ncell[1], ci % ncell[2]])
+        _cell_coords(cell_of[i], ncell, c0)
         for o in range(offsets.shape[0]):
             inside = True
             for d in range(3):

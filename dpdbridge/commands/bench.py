@@ -168,9 +168,9 @@ def run_against(n, other, threads, kernel="warren", integrator="shardlow", round
         for k in ((0, 1) if r % 2 == 0 else (1, 0)):
             rates[k].append(sims[k].state.n * _steps_per_s(sims[k], steps[k]))
     ratio = np.array(rates[1]) / np.array(rates[0])
-    # all rounds together: total particle-steps over total time, each size
-    whole = [sims[k].state.n * steps[k] * rounds / np.sum(sims[k].state.n * steps[k] / np.array(rates[k]))
-             for k in (0, 1)]
+    # all rounds together: total particle-steps over total time, each size (its chunks are
+    # of equal length, so the harmonic mean of their rates)
+    whole = [1.0 / np.mean(1.0 / np.array(x)) for x in rates]
     return {"particles": [s.state.n for s in sims], "threads": threads, "kernel": kernel, "integrator": integrator,
             "steps_per_chunk": steps, "rounds": rounds,
             "particle_steps_per_s": [float(np.median(x)) for x in rates],
