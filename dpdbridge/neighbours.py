@@ -43,6 +43,7 @@ this one, every 2.9 and 3.0 (at dt = 0.01, skin 0.2).
 import math
 from collections import namedtuple
 
+import numba
 import numpy as np
 from numba import njit, prange
 
@@ -61,12 +62,12 @@ row_mid [n]: index[row_start[m]:row_mid[m]] are the row's pairs within r_inner +
 """
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=True)
 def _cell_of(pos, box, ncell):
     """Flat cell index [n] of each particle, cells numbered x-major ((cx ny + cy) nz + cz)."""
     n = pos.shape[0]
     out = np.empty(n, dtype=np.int64)
-    for i in range(n):
+    for i in prange(n):
         c = 0
         for d in range(3):
             k = int(pos[i, d] / box[d] * ncell[d])
@@ -79,22 +80,35 @@ def _cell_of(pos, box, ncell):
     return out
 
 
-@njit(cache=True)
-def _counting_sort(key, nbins):
+@njit(cache=True, parallel=True)
+def _counting_sort(key, nbins, threads):
     """(start [nbins + 1], members [n]): the items of bin b are members[start[b]:start[b + 1]],
-    in increasing index."""
+    in increasing index.
+
+    Each thread counts, then places, the items of its own stretch of indices; a bin's
+    slots are handed to the stretches in index order, so the result is the one order
+    whatever the number of threads."""
     n = key.shape[0]
-    start = np.zeros(nbins + 1, dtype=np.int64)
-    for i in range(n):
-        start[key[i] + 1] += 1
+    parts = max(1, min(threads, n // 1024))
+    seen = np.zeros((parts, nbins), dtype=np.int64)   # then: where part p's next item of bin b goes
+    for p in prange(parts):
+        for i in range(n * p // parts, n * (p + 1) // parts):
+            seen[p, key[i]] += 1
+    start = np.empty(nbins + 1, dtype=np.int64)
+    total = 0
     for b in range(nbins):
-        start[b + 1] += start[b]
-    fill = start[:-1].copy()
+        start[b] = total
+        for p in range(parts):
+            c = seen[p, b]
+            seen[p, b] = total
+            total += c
+    start[nbins] = total
     members = np.empty(n, dtype=np.int64)
-    for i in range(n):
-        b = key[i]
-        members[fill[b]] = i
-        fill[b] += 1
+    for p in prange(parts):
+        for i in range(n * p // parts, n * (p + 1) // parts):
+            b = key[i]
+            members[seen[p, b]] = i
+            seen[p, b] += 1
     return start, members
 
 
@@ -251,11 +265,12 @@ def _scan(pos, box, ncell, cell_of, stencil, image, side, cell_start, cell_membe
     return need
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=True)
 def _displacements(pos, ref, box, inv_box, moved):
-    """moved[i] = |pos_i - ref_i| (nearest image along periodic axes); returns the largest."""
+    """moved[i] = |pos_i - ref_i| (nearest image along periodic axes); returns the largest
+    (a maximum: the same in any order the threads take)."""
     m = 0.0
-    for i in range(pos.shape[0]):
+    for i in prange(pos.shape[0]):
         r2 = 0.0
         for d in range(3):
             x = pos[i, d] - ref[i, d]
@@ -441,8 +456,8 @@ class NeighbourList:
     def build(self, pos):
         n = pos.shape[0]
         cell_of = _cell_of(pos, self.box, self.ncell)
-        cell_start, cell_members = _counting_sort(cell_of, int(np.prod(self.ncell)))
-        block_start, members = _counting_sort(self.block_of_cell[cell_of], self.nblock)
+        cell_start, cell_members = _counting_sort(cell_of, int(np.prod(self.ncell)), numba.get_num_threads())
+        block_start, members = _counting_sort(self.block_of_cell[cell_of], self.nblock, numba.get_num_threads())
         if self.rows is None or self.rows.row_start.shape[0] != n:
             # 30 % more entries than the pairs of a uniform liquid; grown on overflow
             self.per_particle = 1.3 * self._mean_row(n) / 2
@@ -483,7 +498,8 @@ class NeighbourList:
 
     def cell_order(self, pos):
         """Permutation that stores particles cell by cell."""
-        return _counting_sort(_cell_of(pos, self.box, self.ncell), int(np.prod(self.ncell)))[1]
+        return _counting_sort(_cell_of(pos, self.box, self.ncell), int(np.prod(self.ncell)),
+                              numba.get_num_threads())[1]
 
     def _mean_row(self, n):
         return n / np.prod(self.box) * 4.0 / 3.0 * np.pi * self.r_list ** 3

@@ -8,7 +8,7 @@ import pytest
 
 from dpdbridge import kernels
 from dpdbridge.forcefield import Fluid, ForceField, State
-from dpdbridge.neighbours import NeighbourList, balanced_runs
+from dpdbridge.neighbours import NeighbourList, _counting_sort, _displacements, balanced_runs
 from dpdbridge.rng import pair_xi, seed_key
 
 BOX = np.array([6.0, 6.0, 6.0])
@@ -382,6 +382,25 @@ def test_two_threads_get_about_half_the_work_of_each_colour():
             start = run[-1]
             work = [nl.block_work[blocks[a:b]].sum() for a, b in zip(run[:-1], run[1:])]
             assert max(work) < 1.35 * sum(work) / threads
+
+
+@pytest.mark.parametrize("n,bins", [(10, 7), (5000, 300), (200_000, 40_000)])
+def test_the_cell_sort_and_the_displacements_are_the_same_on_any_number_of_threads(n, bins):
+    """The list's counting sort (split among threads when there are more than 1,024 items)
+    is the stable sort, and the largest displacement the largest of them, for 1 to 3 threads."""
+    rng = np.random.default_rng(n)
+    key = rng.integers(0, bins, n)
+    box = np.array([10.0, 10.0, 10.0])
+    pos = rng.random((n, 3)) * box
+    ref = (pos + rng.normal(0.0, 0.05, pos.shape)) % box
+    expected = np.abs((pos - ref + 5.0) % 10.0 - 5.0)
+    for threads in (1, 2, 3):
+        start, members = _counting_sort(key, bins, threads)
+        assert np.array_equal(members, np.argsort(key, kind="stable"))
+        assert np.array_equal(start, np.concatenate([[0], np.cumsum(np.bincount(key, minlength=bins))]))
+        moved = np.empty(n)
+        largest = _displacements(pos, ref, box, 1.0 / box, moved)
+        assert np.allclose(moved, np.linalg.norm(expected, axis=1)) and largest == moved.max()
 
 
 def reference_pairs(pos, box, r_c, solid_from):
