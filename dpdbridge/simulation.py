@@ -24,9 +24,11 @@ from .solids import ParticleWalls
 from .wall_particles import static_density
 
 
-# Steps between re-sorts of the particles into cell order: diffusion (D ~ 0.1 r_c^2/tau)
-# takes thousands of steps to scramble memory locality.
-REORDER_EVERY = 500
+# Steps between re-sorts of the particles into cell order.  Diffusion scrambles memory
+# locality steadily: a bulk liquid (dt = 0.01) stored in the order of 500 steps before
+# ran 6 % slower than the same liquid freshly sorted, 2 % at 200 steps; a re-sort costs
+# about one list build (two-thirds of a step).
+REORDER_EVERY = 100
 
 
 # Health checks (Simulation.check_health): the temperature is checked only after this
