@@ -90,6 +90,22 @@ def test_bench_against_times_two_sizes_in_alternating_chunks_and_refuses_what_it
     assert cli.main(["bench", "--particles", "600", "--against", "1800", "--profile"]) == 2
 
 
+def test_bench_against_threads_times_two_thread_counts_beside_the_machines_own_ratio(capsys):
+    from dpdbridge.commands import bench, cli
+    r = bench.run_against_threads(600, 1, 2, rounds=4, seconds=0.05, relax=5)
+    assert r["particles"] == 600 and r["threads"] == [1, 2] and len(r["ratio_rounds"]) == 4
+    assert r["ratio_quartiles"][0] <= r["ratio_median"] <= r["ratio_quartiles"][1] and r["ratio_median"] > 0
+    assert r["arithmetic_ratio_quartiles"][0] <= r["arithmetic_ratio_median"] <= r["arithmetic_ratio_quartiles"][1]
+    assert r["steps_per_chunk"] >= 10 and all(x > 0 for x in r["particle_steps_per_s"]) and r["ratio_of_totals"] > 0
+    assert "600 particles, 2 against 1 thread(s)" in bench.format_against_threads(r)
+    capsys.readouterr()
+    assert cli.main(["bench", "--particles", "600", "--against-threads", "2", "--steps", "5"]) == 2
+    assert cli.main(["bench", "--particles", "600", "--against-threads", "999"]) == 2
+    assert cli.main(["bench", "--particles", "600", "--against-threads", "2", "--against", "900"]) == 2
+    err = capsys.readouterr().err
+    assert "it takes no --steps" in err and "runs 1 to" in err and "not both" in err
+
+
 def _bridge_run(tmp_path):
     """A short sheared bridge with frames every 50 steps: more frames (29) than u-steps (3)."""
     from dpdbridge import scene as scenes, simulation

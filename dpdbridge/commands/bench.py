@@ -2,7 +2,9 @@
 the cost of each kernel of the step; with --scene, a scene's run against the bulk liquid
 of as many particles, measured in the same process, and its cost by part; with
 --against N2, the cost per particle-step of a bulk liquid of N2 particles against one of
---particles, in alternating chunks in one process.
+--particles, in alternating chunks in one process; with --against-threads T2, one bulk
+liquid on T2 threads against --threads, the same way, beside a loop of pure arithmetic
+timed in the same rounds (the most that many threads give on the machine at that time).
 
 Builds a bulk liquid of the default model at rho = 6.05 with N particles, relaxes it
 briefly, then times repeated chunks of steps and reports the median particle-steps per
@@ -179,6 +181,76 @@ def run_against(n, other, threads, kernel="warren", integrator="shardlow", round
             "neighbour_builds_per_step": [s.neighbours.builds / s.state.step for s in sims]}
 
 
+@numba.njit(parallel=True, cache=True)
+def _arithmetic(x, reps):
+    """A loop of arithmetic on a few values each, no memory traffic to speak of: the
+    speed-up from threads that the machine itself allows."""
+    for i in numba.prange(x.shape[0]):
+        v = x[i]
+        for _ in range(reps):
+            v = v * 0.999999 + 1e-7 * (v * v)
+        x[i] = v
+
+
+def run_against_threads(n, threads, other, kernel="warren", integrator="shardlow", rounds=12, seconds=1.5, relax=50,
+                        overrides=()):
+    """The rate of one bulk liquid of n particles on `other` threads against `threads`,
+    in one process: chunks of about `seconds` (10 steps at least) alternating between the
+    two thread counts (A B, then B A), the ratio taken round by round.  In each round a
+    parallel loop of pure arithmetic is timed on both thread counts as well: its ratio
+    is what the machine gives at that moment (a core shared with other work, a clock
+    that drops when both cores run), against which the engine's ratio is read."""
+    threads, other = set_threads(threads), set_threads(other)
+    top = set_threads(max(threads, other))
+    sim = Simulation(bench_scene(n, kernel, integrator, top, overrides))
+    sim.advance(relax)
+    x = np.random.default_rng(0).random(64 * 1024)
+    _arithmetic(x, 1)
+
+    def chunk(t, steps):
+        numba.set_num_threads(t)
+        return sim.state.n * _steps_per_s(sim, steps)
+
+    def loop(t):
+        numba.set_num_threads(t)
+        start, calls = time.perf_counter(), 0
+        while time.perf_counter() - start < 0.25 * seconds:
+            _arithmetic(x, 100)
+            calls += 1
+        return calls / (time.perf_counter() - start)
+
+    steps = max(10, int(seconds * chunk(threads, 2) / sim.state.n))
+    rates, loops = {threads: [], other: []}, {threads: [], other: []}
+    for r in range(rounds):
+        for t in ((threads, other) if r % 2 == 0 else (other, threads)):
+            rates[t].append(chunk(t, steps))
+            loops[t].append(loop(t))
+    numba.set_num_threads(top)
+    ratio = np.array(rates[other]) / np.array(rates[threads])
+    machine = np.array(loops[other]) / np.array(loops[threads])
+    quartiles = lambda v: [float(q) for q in np.quantile(v, [0.25, 0.75])]
+    return {"particles": sim.state.n, "threads": [threads, other], "kernel": kernel, "integrator": integrator,
+            "steps_per_chunk": steps, "rounds": rounds,
+            "particle_steps_per_s": [float(np.median(rates[t])) for t in (threads, other)],
+            "ratio_median": float(np.median(ratio)), "ratio_quartiles": quartiles(ratio),
+            "ratio_rounds": [float(v) for v in ratio],
+            "ratio_of_totals": float(np.mean(1.0 / np.array(rates[threads])) / np.mean(1.0 / np.array(rates[other]))),
+            "arithmetic_ratio_median": float(np.median(machine)), "arithmetic_ratio_quartiles": quartiles(machine),
+            "ratio_over_arithmetic_median": float(np.median(ratio / machine))}
+
+
+def format_against_threads(r):
+    (a, b), (ra, rb) = r["threads"], r["particle_steps_per_s"]
+    lo, hi = r["ratio_quartiles"]
+    mlo, mhi = r["arithmetic_ratio_quartiles"]
+    return (f"{r['particles']} particles, {b} against {a} thread(s), {r['kernel']} kernel, {r['integrator']}: "
+            f"{rb / 1e6:.3f} and {ra / 1e6:.3f} M particle-steps/s (medians of {r['rounds']} alternating chunks of "
+            f"{r['steps_per_chunk']} steps); rate ratio, round by round: median {r['ratio_median']:.3f} (quartiles "
+            f"{lo:.3f}-{hi:.3f}), all rounds together {r['ratio_of_totals']:.3f}; a loop of pure arithmetic in the "
+            f"same rounds: {r['arithmetic_ratio_median']:.3f} ({mlo:.3f}-{mhi:.3f}), the step "
+            f"{r['ratio_over_arithmetic_median']:.3f} of it")
+
+
 def format_against(r):
     (a, b), (ra, rb) = r["particles"], r["particle_steps_per_s"]
     lo, hi = r["ratio_quartiles"]
@@ -275,11 +347,22 @@ def main(args):
         result = run_scene(args.scene, args.threads, args.set or [], args.steps)
         print(json.dumps(result, indent=2) if args.json else format_scene(result))
         return 0
-    if args.against:
-        given = [flag for flag, on in (("--scene", args.scene), ("--profile", args.profile), ("--steps", args.steps))
-                 if on]
+    if args.against and args.against_threads:
+        raise CommandError("bench takes --against or --against-threads, not both")
+    if args.against or args.against_threads:
+        flag = "--against" if args.against else "--against-threads"
+        given = [g for g, on in (("--scene", args.scene), ("--profile", args.profile), ("--steps", args.steps)) if on]
         if given:
-            raise CommandError(f"bench --against times two bulk liquids in chunks of its own: it takes no {given[0]}")
+            raise CommandError(f"bench {flag} times in chunks of its own: it takes no {given[0]}")
+    if args.against_threads:
+        most = numba.config.NUMBA_NUM_THREADS
+        if not 1 <= args.against_threads <= most:
+            raise CommandError(f"bench --against-threads {args.against_threads}: this machine runs 1 to {most} threads")
+        result = run_against_threads(args.particles, args.threads, args.against_threads, args.kernel,
+                                     args.integrator, rounds=args.rounds, overrides=args.set or [])
+        print(json.dumps(result, indent=2) if args.json else format_against_threads(result))
+        return 0
+    if args.against:
         result = run_against(args.particles, args.against, args.threads, args.kernel, args.integrator,
                              rounds=args.rounds, overrides=args.set or [])
         print(json.dumps(result, indent=2) if args.json else format_against(result))

@@ -165,7 +165,12 @@ def _workflow_parsers(sub):
                    help="time a bulk liquid of N2 particles beside that of --particles instead, in alternating "
                         "chunks of about 2 s (10 steps at least) in one process, and report the ratio of their rates round by round "
                         "(the cost's flatness in N on a machine whose speed swings)")
-    b.add_argument("--rounds", type=int, default=12, help="with --against: rounds of one chunk each (default 12)")
+    b.add_argument("--against-threads", type=int, default=0, metavar="T2",
+                   help="time the bulk liquid of --particles on T2 threads against --threads instead, in "
+                        "alternating chunks of about 1.5 s in one process, beside a loop of pure arithmetic "
+                        "timed in the same rounds (what the machine itself gives)")
+    b.add_argument("--rounds", type=int, default=12,
+                   help="with --against or --against-threads: rounds of one chunk each (default 12)")
     b.add_argument("--json", action="store_true")
 
 
