@@ -386,7 +386,7 @@ def test_two_threads_get_about_half_the_work_of_each_colour():
 
 @pytest.mark.parametrize("n,bins", [(10, 7), (5000, 300), (200_000, 40_000)])
 def test_the_cell_sort_and_the_displacements_are_the_same_on_any_number_of_threads(n, bins):
-    """The list's counting sort (split among threads when there are more than 1,024 items)
+    """The list's counting sort (split among threads in stretches of 1,024 items or more)
     is the stable sort, and the largest displacement the largest of them, for 1 to 3 threads."""
     rng = np.random.default_rng(n)
     key = rng.integers(0, bins, n)
