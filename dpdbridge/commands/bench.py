@@ -150,6 +150,37 @@ def run(n, threads, kernel="warren", steps=0, integrator="shardlow", chunks=5, r
     return result
 
 
+def _chunk_steps(sim, seconds):
+    """Steps of a chunk of about `seconds` of sim, 10 at least: a chunk of 2 holds 0 or 1
+    list builds (one every ~3 steps), which would scatter its time by a third."""
+    return max(10, int(seconds * _steps_per_s(sim, 2)))
+
+
+def _alternating(chunks, rounds):
+    """[results of chunks[0]], [results of chunks[1]]: one call of each per round, in
+    turn (A B, then B A), so that a machine whose speed swings moves both sides alike."""
+    out = [[], []]
+    for r in range(rounds):
+        for k in ((0, 1) if r % 2 == 0 else (1, 0)):
+            out[k].append(chunks[k]())
+    return out
+
+
+def _quartiles(v):
+    return [float(q) for q in np.quantile(v, [0.25, 0.75])]
+
+
+def _ratio_fields(first, second):
+    """The rate ratio second/first of equal-length chunks, round by round: its median,
+    quartiles and rounds, and all rounds together (total work over total time, each
+    side's harmonic mean of its rates)."""
+    a, b = np.asarray(first, dtype=float), np.asarray(second, dtype=float)
+    ratio = b / a
+    return {"ratio_median": float(np.median(ratio)), "ratio_quartiles": _quartiles(ratio),
+            "ratio_rounds": [float(x) for x in ratio],
+            "ratio_of_totals": float(np.mean(1.0 / a) / np.mean(1.0 / b))}
+
+
 def run_against(n, other, threads, kernel="warren", integrator="shardlow", rounds=12, seconds=2.0, relax=50,
                 overrides=()):
     """The cost per particle-step of a bulk liquid of `other` particles against one of n,
@@ -162,22 +193,11 @@ def run_against(n, other, threads, kernel="warren", integrator="shardlow", round
     sims = [Simulation(bench_scene(m, kernel, integrator, threads, overrides)) for m in (n, other)]
     for sim in sims:
         sim.advance(relax)
-    # at least 10 steps a chunk: a chunk of 2 holds 0 or 1 list builds (one every ~3 steps),
-    # which would scatter its time by a third
-    steps = [max(10, int(seconds * _steps_per_s(sim, 2))) for sim in sims]
-    rates = [[], []]
-    for r in range(rounds):
-        for k in ((0, 1) if r % 2 == 0 else (1, 0)):
-            rates[k].append(sims[k].state.n * _steps_per_s(sims[k], steps[k]))
-    ratio = np.array(rates[1]) / np.array(rates[0])
-    # all rounds together: total particle-steps over total time, each size (its chunks are
-    # of equal length, so the harmonic mean of their rates)
-    whole = [1.0 / np.mean(1.0 / np.array(x)) for x in rates]
+    steps = [_chunk_steps(sim, seconds) for sim in sims]
+    rates = _alternating([lambda k=k: sims[k].state.n * _steps_per_s(sims[k], steps[k]) for k in (0, 1)], rounds)
     return {"particles": [s.state.n for s in sims], "threads": threads, "kernel": kernel, "integrator": integrator,
             "steps_per_chunk": steps, "rounds": rounds,
-            "particle_steps_per_s": [float(np.median(x)) for x in rates],
-            "ratio_median": float(np.median(ratio)), "ratio_quartiles": [float(q) for q in np.quantile(ratio, [0.25, 0.75])],
-            "ratio_rounds": [float(x) for x in ratio], "ratio_of_totals": float(whole[1] / whole[0]),
+            "particle_steps_per_s": [float(np.median(x)) for x in rates], **_ratio_fields(*rates),
             "neighbour_builds_per_step": [s.neighbours.builds / s.state.step for s in sims]}
 
 
@@ -207,36 +227,31 @@ def run_against_threads(n, threads, other, kernel="warren", integrator="shardlow
     x = np.random.default_rng(0).random(64 * 1024)
     _arithmetic(x, 1)
 
-    def chunk(t, steps):
-        numba.set_num_threads(t)
-        return sim.state.n * _steps_per_s(sim, steps)
-
-    def loop(t):
-        numba.set_num_threads(t)
+    def loop():
         start, calls = time.perf_counter(), 0
         while time.perf_counter() - start < 0.25 * seconds:
             _arithmetic(x, 100)
             calls += 1
         return calls / (time.perf_counter() - start)
 
-    steps = max(10, int(seconds * chunk(threads, 2) / sim.state.n))
-    rates, loops = {threads: [], other: []}, {threads: [], other: []}
-    for r in range(rounds):
-        for t in ((threads, other) if r % 2 == 0 else (other, threads)):
-            rates[t].append(chunk(t, steps))
-            loops[t].append(loop(t))
+    def chunk(t):
+        """(the step's rate, the arithmetic loop's) on t threads"""
+        numba.set_num_threads(t)
+        return sim.state.n * _steps_per_s(sim, steps), loop()
+
+    numba.set_num_threads(threads)
+    steps = _chunk_steps(sim, seconds)
+    first, second = _alternating([lambda: chunk(threads), lambda: chunk(other)], rounds)
     numba.set_num_threads(top)
-    ratio = np.array(rates[other]) / np.array(rates[threads])
-    machine = np.array(loops[other]) / np.array(loops[threads])
-    quartiles = lambda v: [float(q) for q in np.quantile(v, [0.25, 0.75])]
+    rates, loops = (np.array(v) for v in zip(*first))
+    rates2, loops2 = (np.array(v) for v in zip(*second))
+    machine = loops2 / loops
     return {"particles": sim.state.n, "threads": [threads, other], "kernel": kernel, "integrator": integrator,
             "steps_per_chunk": steps, "rounds": rounds,
-            "particle_steps_per_s": [float(np.median(rates[t])) for t in (threads, other)],
-            "ratio_median": float(np.median(ratio)), "ratio_quartiles": quartiles(ratio),
-            "ratio_rounds": [float(v) for v in ratio],
-            "ratio_of_totals": float(np.mean(1.0 / np.array(rates[threads])) / np.mean(1.0 / np.array(rates[other]))),
-            "arithmetic_ratio_median": float(np.median(machine)), "arithmetic_ratio_quartiles": quartiles(machine),
-            "ratio_over_arithmetic_median": float(np.median(ratio / machine))}
+            "particle_steps_per_s": [float(np.median(rates)), float(np.median(rates2))],
+            **_ratio_fields(rates, rates2),
+            "arithmetic_ratio_median": float(np.median(machine)), "arithmetic_ratio_quartiles": _quartiles(machine),
+            "ratio_over_arithmetic_median": float(np.median(rates2 / rates / machine))}
 
 
 def format_against_threads(r):
