@@ -29,7 +29,10 @@ Slip length (a slit filled with liquid driven by fluid.gravity along x: a Poiseu
 flow): a parabola is fitted to the mean v_x(z) more than FLOW_MARGIN from either face, on
 each of `FLOW_BLOCKS` blocks of the samples; the slip length b is how far beyond a face
 the parabola reaches zero (b = 0: no slip at the face; b < 0: a layer next to the face
-does not flow), its error the blocks' scatter.
+does not flow), its error the blocks' scatter.  The viscosity is the same parabola's
+curvature: v_x = (rho g / 2 eta) (z - z_0)(z_1 - z), so eta = -rho g / (2 c_2), c_2 its
+z^2 coefficient, rho the liquid's mean number density over the fitted bins (particles of
+mass 1) and g the body force per particle along x; its error the blocks' scatter.
 """
 
 import math
@@ -92,16 +95,17 @@ def analyze(path, discard=0):
         res["flow_z"] = [float(x) for x in z]
         if geo["film"] == "fill" and scene["fluid"]["gravity"] is not None:
             g = slit_geometry(scene)
-            res.update(slip_length(z, prof, g["z_bottom"], g["z_top"]))
+            res.update(slip_length(z, prof, g["z_bottom"], g["z_top"], scene["fluid"]["gravity"][0]))
     return res
 
 
-def slip_length(z, prof, z_bottom, z_top):
-    """{slip_length, slip_length_err, v_max}: the Poiseuille parabola of the mean flow
-    profile (prof [samples, bins, 2]: density and x-momentum density per bin) against the
-    faces z_bottom and z_top (see the module docstring)."""
+def slip_length(z, prof, z_bottom, z_top, g):
+    """{slip_length, slip_length_err, v_max, viscosity, viscosity_err, density}: the
+    Poiseuille parabola of the mean flow profile (prof [samples, bins, 2]: density and
+    x-momentum density per bin) against the faces z_bottom and z_top, driven by the body
+    force g per particle along x (see the module docstring)."""
     fit = (z > z_bottom + FLOW_MARGIN) & (z < z_top - FLOW_MARGIN)
-    b, vmax = [], []
+    b, vmax, eta, rho = [], [], [], []
     for blk in np.array_split(np.arange(prof.shape[0]), FLOW_BLOCKS):
         m = prof[blk].mean(axis=0)
         v = m[fit, 1] / m[fit, 0]
@@ -109,9 +113,13 @@ def slip_length(z, prof, z_bottom, z_top):
         lo, hi = np.sort(np.roots(c).real)
         b.append(0.5 * ((z_bottom - lo) + (hi - z_top)))
         vmax.append(np.polyval(c, 0.5 * (z_bottom + z_top)))
-    b = np.array(b)
-    return {"slip_length": float(b.mean()), "slip_length_err": float(b.std(ddof=1) / math.sqrt(b.size)),
-            "v_max": float(np.mean(vmax))}
+        rho.append(float(m[fit, 0].mean()))
+        eta.append(-rho[-1] * g / (2.0 * c[0]))
+    b, eta = np.array(b), np.array(eta)
+    n = math.sqrt(b.size)
+    return {"slip_length": float(b.mean()), "slip_length_err": float(b.std(ddof=1) / n),
+            "v_max": float(np.mean(vmax)), "viscosity": float(eta.mean()), "viscosity_err": float(eta.std(ddof=1) / n),
+            "density": float(np.mean(rho))}
 
 
 def young_angle(bottom, both, gamma, gamma_err):
@@ -140,5 +148,6 @@ def format_summary(r):
         lines.append("  note: the block error of S had not levelled off: run longer")
     if "slip_length" in r:
         lines.append(f"  Poiseuille flow: v_max = {r['v_max']:.4g}; slip length b = {r['slip_length']:.3f} +- "
-                     f"{r['slip_length_err']:.3f} r_c beyond the walls' faces")
+                     f"{r['slip_length_err']:.3f} r_c beyond the walls' faces; viscosity eta = {r['viscosity']:.4g} +- "
+                     f"{r['viscosity_err']:.2g} (liquid density {r['density']:.4g})")
     return "\n".join(lines)

@@ -81,15 +81,18 @@ def test_the_slip_length_and_the_flow_of_an_exact_poiseuille_profile_are_recover
     z, prof = flow_profile(scene, steps, 0.0, None)
     g = slit_geometry(scene)
     keep = steps > scene["run"]["equilibration"]
-    r = slit.slip_length(z, prof[keep], g["z_bottom"], g["z_top"])
+    gx = scene["fluid"]["gravity"][0]
+    r = slit.slip_length(z, prof[keep], g["z_bottom"], g["z_top"], gx)
     assert r["slip_length"] == pytest.approx(SLIP, abs=1e-9)
-    f = scene["geometry"]["density"] * scene["fluid"]["gravity"][0]
+    f = scene["geometry"]["density"] * gx
     assert r["v_max"] == pytest.approx(f / (2 * ETA) * (0.5 * g["h"] + SLIP) ** 2, rel=1e-9)
+    # the parabola's curvature is the viscosity, whatever the slip
+    assert r["viscosity"] == pytest.approx(ETA, rel=1e-9) and r["density"] == pytest.approx(f / gx, rel=1e-12)
     # a wall the liquid sticks to beyond its face (b < 0) is measured as such
     prof_stuck = prof.copy()
     prof_stuck[:, :, 1] = prof[:, :, 0] * poiseuille(scene, z, slip=-0.5)
-    assert slit.slip_length(z, prof_stuck[keep], g["z_bottom"], g["z_top"])["slip_length"] == \
-        pytest.approx(-0.5, abs=1e-9)
+    stuck = slit.slip_length(z, prof_stuck[keep], g["z_bottom"], g["z_top"], gx)
+    assert stuck["slip_length"] == pytest.approx(-0.5, abs=1e-9) and stuck["viscosity"] == pytest.approx(ETA, rel=1e-9)
 
 
 def test_a_slit_run_gives_back_the_slip_length_and_viscosity_within_its_noise(tmp_path):
@@ -114,6 +117,8 @@ def test_a_slit_run_gives_back_the_slip_length_and_viscosity_within_its_noise(tm
     eta = f * (0.5 * g["h"] + r["slip_length"]) ** 2 / (2 * r["v_max"])
     eta_err = 2 * eta * r["slip_length_err"] / (0.5 * g["h"] + r["slip_length"])
     assert abs(eta - ETA) < 4 * eta_err + 0.01 * ETA, (eta, eta_err)
+    # and from the parabola's curvature, with its own block error
+    assert abs(r["viscosity"] - ETA) < 4 * r["viscosity_err"] and 0 < r["viscosity_err"] < 0.05 * ETA
     # the profile it reports: v_x = momentum / density in the gap, None where no liquid is
     v = np.array([np.nan if x is None else x for x in r["flow_v_x"]])
     inner = (z > g["z_bottom"] + 1.0) & (z < g["z_top"] - 1.0)
@@ -133,7 +138,7 @@ def test_the_slip_length_error_is_the_scatter_of_its_estimate():
     bs, errs = [], []
     for _ in range(24):
         z, prof = flow_profile(scene, steps, 0.5, rng)
-        r = slit.slip_length(z, prof, g["z_bottom"], g["z_top"])
+        r = slit.slip_length(z, prof, g["z_bottom"], g["z_top"], scene["fluid"]["gravity"][0])
         bs.append(r["slip_length"])
         errs.append(r["slip_length_err"])
     spread = np.std(bs, ddof=1)
