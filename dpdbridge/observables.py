@@ -200,15 +200,17 @@ class DensityXZ(Observable):
 
 
 class SolidForce(Observable):
-    """force_NAME or force_NAME_conservative [3]: the force of the fluid on solid NAME (see
-    solids.Walls.forces); both of a step come from one evaluation."""
+    """force_NAME, force_NAME_conservative or force_NAME_nonrandom [3]: the force of the
+    fluid on solid NAME (see solids.Walls.forces; `kind` 'full', 'conservative' or
+    'nonrandom'); all of a step come from one evaluation."""
 
     needs_impulse = True
 
-    def __init__(self, solid, conservative):
+    def __init__(self, solid, conservative, kind=None):
         self.solid = solid
-        self.conservative = conservative
-        self.name = f"force_{solid}" + ("_conservative" if conservative else "")
+        self.kind = kind or ("conservative" if conservative else "full")
+        self.conservative = self.kind == "conservative"
+        self.name = f"force_{solid}" + ("" if self.kind == "full" else f"_{self.kind}")
 
     def shape(self, sim):
         return (3,)
@@ -221,8 +223,7 @@ class SolidForce(Observable):
         if cache is None or cache[0] != sim.state.step:
             cache = (sim.state.step, sim.walls.forces(sim.state, sim.neighbours, sim.forcefield, sim.integrator))
             sim._solid_forces = cache
-        full, cons = cache[1][self.solid]
-        return cons if self.conservative else full
+        return getattr(cache[1][self.solid], self.kind)
 
 
 def make_observables(output, box, solids=()):

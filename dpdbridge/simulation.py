@@ -169,6 +169,11 @@ class Simulation:
         have = {o.name for o in self.observables}
         forces = [SolidForce(b, c) for b in ("top", "bottom") for c in (False, True)
                   if f"force_{b}" + ("_conservative" if c else "") not in have]
+        # a pad that moves through the liquid (at constant velocity, or released): its drag
+        # is in the wall friction's mean, which its random kicks bury in force_top
+        if sh.mode in ("ramp", "released") and sc.walls.model == "smooth" and sc.walls.friction > 0:
+            self.walls.track_friction_mean()
+            forces.append(SolidForce("top", False, "nonrandom"))
         if self.walls.pad_body:
             summary = summary + [shear.PAD_STATE]
         self.observables = self.observables + series + forces + summary
@@ -255,8 +260,7 @@ class Simulation:
         if self.walls is not None and not sampling and nxt % self.scene.output.every == 0:
             # the reflection force of a sample is the mean over the output.every steps before
             # it: drop what came before (so a run resumed from any checkpoint does the same)
-            self.walls.momentum[:] = 0.0
-            self.walls.momentum_steps = 0
+            self.walls.new_window()
         if sampling:
             values = [o.sample(self, virial) if o.due(nxt) else None for o in self.observables]
             if self.stages is not None:

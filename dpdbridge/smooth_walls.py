@@ -41,7 +41,7 @@ from numba import njit, prange
 
 from . import wallfield
 from .rng import pair_xi
-from .solids import Walls
+from .solids import SolidForces, Walls
 
 # the pair keys of the friction's random numbers: (particle tag, WALL_TAG + 3 s + axis)
 WALL_TAG = 1 << 31
@@ -150,6 +150,22 @@ def friction(vel, tag, n, weight, svel, gamma_w, kT, dt, key, step, impulse):
                     impulse[i, s, d] = -dv
 
 
+@njit(cache=True)
+def expected_friction(vel, n, weight, svel, gamma_w, dt, out):
+    """Adds to out [ns, 3] the momentum each solid takes from the friction over dt on
+    average, given the velocities before it (`friction`'s update without its random part,
+    whose mean is 0): sum_i (v_i - V_s)(1 - exp(-gamma_w w dt))."""
+    ns = weight.shape[1]
+    for i in range(n):
+        for s in range(ns):
+            w = weight[i, s]
+            if w <= 0.0:
+                continue
+            b = 1.0 - math.exp(-gamma_w * w * dt)
+            for d in range(3):
+                out[s, d] += (vel[i, d] - svel[s, d]) * b
+
+
 def attraction_regions(body, spec, solid_A):
     """[(lo, hi, spans, A)] of a solid's attraction field: the whole solid at its species'
     A_sw, or for a chemically confined plate the plate at A_of plus the pad region at
@@ -195,6 +211,22 @@ class SmoothWalls(Walls):
         self.b_half = 0.5 * fluid.B * fluid.r_d
         self.gc = self.gd = self.weight = None
         self.friction_impulse = None    # [n, ns, 3] on a sampling step, else None
+        # the friction's mean momentum to each solid since the last sample [ns, 3] and its
+        # steps (None: not kept; track_friction_mean)
+        self.friction_mean = None
+        self.friction_mean_steps = 0
+
+    def track_friction_mean(self):
+        """Keep the friction's expected momentum to each solid at every step, for the
+        forces without the friction's random part (`forces`: nonrandom)."""
+        if self.gamma_w > 0:
+            self.friction_mean = np.zeros((len(self.solids), 3))
+
+    def new_window(self):
+        super().new_window()
+        if self.friction_mean is not None:
+            self.friction_mean[:] = 0.0
+            self.friction_mean_steps = 0
 
     def describe(self):
         names = ", ".join(s.name for s in self.solids)
@@ -250,6 +282,9 @@ class SmoothWalls(Walls):
         """The wall friction over the step (nothing without friction); a released pad
         takes its impulses."""
         if self.gamma_w > 0 and self.weight is not None:
+            if self.friction_mean is not None:
+                expected_friction(st.vel, self.n_fluid, self.weight, self.svel, self.gamma_w, dt, self.friction_mean)
+                self.friction_mean_steps += 1
             friction(st.vel, st.tag, self.n_fluid, self.weight, self.svel, self.gamma_w, self.fluid.kT, dt, key,
                      st.step, self.friction_impulse)
             body = self.pad_body
@@ -269,18 +304,26 @@ class SmoothWalls(Walls):
         return self._on_solids(st)[s], np.zeros(3)
 
     def forces(self, st, nl, ff, integrator):
-        """{name: (full [3], conservative [3])}: the force of the fluid on each solid on
-        this (sampling) step: minus the field forces on the fluid at this step's
-        positions, plus the mean reflection momentum per unit time since the last sample
-        (the conservative force), plus the friction's impulse over dt (full)."""
+        """{name: SolidForces(full, conservative, nonrandom)}: the force of the fluid on
+        each solid on this (sampling) step: minus the field forces on the fluid at this
+        step's positions, plus the mean reflection momentum per unit time since the last
+        sample (the conservative force), plus the friction's impulse over dt (full); and,
+        where `track_friction_mean` was called, the conservative force plus the friction's
+        expected momentum per unit time since the last sample (nonrandom: the full force's
+        mean, without the friction's random kicks, which dominate its noise)."""
         on_solids = self._on_solids(st)
         dt = integrator.dt
         refl = self._reflection_forces(dt)
+        mean = None
+        if self.friction_mean is not None:
+            mean = self.friction_mean / (max(self.friction_mean_steps, 1) * dt)
+            self.friction_mean = np.zeros_like(self.friction_mean)
+            self.friction_mean_steps = 0
         out = {}
         for s, sol in enumerate(self.solids):
             cons = on_solids[s] + refl[s]
             full = cons
             if self.friction_impulse is not None:
                 full = cons + self.friction_impulse[:, s].sum(axis=0) / dt
-            out[sol.name] = (full, cons)
+            out[sol.name] = SolidForces(full, cons, None if mean is None else cons + mean[s])
         return out

@@ -21,6 +21,8 @@ and the thermostat see it.  Smooth walls: `dpdbridge.smooth_walls`.
 A scene without solids builds no Walls object and runs none of this code.
 """
 
+from typing import NamedTuple
+
 import numpy as np
 from numba import njit
 
@@ -99,6 +101,16 @@ def _reflect(pos, vel, n_fluid, lo, hi, faces, svel, box, periodic, momentum, sp
     return stuck
 
 
+class SolidForces(NamedTuple):
+    """The force of the fluid on one solid on a sampling step: full, conservative, and the
+    full force without the wall friction's random part (smooth walls that keep it, else
+    None)."""
+
+    full: np.ndarray
+    conservative: np.ndarray
+    nonrandom: np.ndarray | None = None
+
+
 class Walls:
     """The solids of a run and what every wall model does with them each step.
 
@@ -145,6 +157,13 @@ class Walls:
         if body:
             body.take(self.momentum[body.s] - before, st.step)
         return stuck
+
+    def new_window(self):
+        """Drop the means a sample averages (the reflection momentum) kept since the last
+        one: the next sample's window starts here (so a run resumed from any checkpoint
+        does the same)."""
+        self.momentum[:] = 0.0
+        self.momentum_steps = 0
 
     def _reflection_forces(self, dt):
         """[ns, 3]: the mean reflection momentum per unit time each solid took since the
@@ -270,5 +289,5 @@ class ParticleWalls(Walls):
             full = cons + ft[a:b].sum(axis=0) + refl[s]
             if self.impulse is not None:
                 full = full + self.impulse[sol.start:sol.stop].sum(axis=0) / dt
-            out[sol.name] = (full, cons)
+            out[sol.name] = SolidForces(full, cons)
         return out

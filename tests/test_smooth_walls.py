@@ -1,6 +1,8 @@
 """Smooth walls (walls.model = 'smooth', the default): a uniform continuum acting through
 the MDPD law integrated over each solid (dpdbridge.smooth_walls)."""
 
+import math
+
 import numpy as np
 import pytest
 
@@ -213,3 +215,29 @@ def test_a_smooth_wall_droplet_advances_and_recedes_to_the_same_angle(tmp_path):
         assert r["converged"] is not False, f"from {start} deg: still moving"
         angles.append(r["contact_angle"])
     assert abs(angles[0] - angles[1]) < 2.0, angles
+
+
+def test_the_nonrandom_pad_force_has_the_full_forces_mean_and_far_less_noise():
+    """force_top_nonrandom (a pad driven through the liquid on smooth walls with friction):
+    the conservative force plus the friction's expected momentum, so its mean over a run is
+    force_top's within the latter's error, and its scatter is much smaller (the friction's
+    random kicks are gone); a u-step sweep, or walls without friction, do not record it."""
+    sim = Simulation(scenes.parse(BRIDGE, overrides=[
+        "shear.mode='ramp'", "shear.velocity=0.05", "run.equilibration=200", "output.every=10"]))
+    assert "force_top_nonrandom" in [o.name for o in sim.observables]
+    names = [o.name for o in sim.observables]
+    full, nonrandom = [], []
+    sim.advance(200)
+    for _ in range(2000):
+        row = sim.step()
+        if row is not None:
+            full.append(row[names.index("force_top")][0])
+            nonrandom.append(row[names.index("force_top_nonrandom")][0])
+    full, nonrandom = np.array(full), np.array(nonrandom)
+    assert len(full) >= 150
+    err = full.std() / math.sqrt(len(full))
+    assert abs(full.mean() - nonrandom.mean()) < 3 * err
+    assert nonrandom.std() < 0.5 * full.std()
+    for over in ([], ["shear.mode='ramp'", "shear.velocity=0.05", "walls.friction=0.0"]):
+        sim = Simulation(scenes.parse(BRIDGE, overrides=over))
+        assert "force_top_nonrandom" not in [o.name for o in sim.observables]
