@@ -733,8 +733,9 @@ class SlitResult(_Result):
     Young route; ``film`` ('fill', 'bottom' or 'both'), ``h``, ``thickness``, ``A_sw``,
     ``samples``.  A filled slit under gravity adds its flow profile (``flow_z``,
     ``flow_v_x``, ``flow_density``; None when not sampled) and the walls' slip length
-    ``slip_length`` +- err [r_c] with the flow's ``v_max`` (nan without); ``file`` the
-    run file."""
+    ``slip_length`` +- err [r_c] with the flow's ``v_max`` and the liquid's shear
+    ``viscosity`` +- err [kT tau/r_c^3] from the parabola's curvature (nan without);
+    ``file`` the run file."""
     film: str
     samples: int
     h: float
@@ -754,6 +755,8 @@ class SlitResult(_Result):
     slip_length: float
     slip_length_err: float
     v_max: float
+    viscosity: float = float("nan")
+    viscosity_err: float = float("nan")
     file: str | None = field(default=None, kw_only=True)
 
     @classmethod
@@ -768,7 +771,8 @@ class SlitResult(_Result):
                    P_N=float(d["P_N"]), P_N_err=float(d["P_N_err"]), P_T=float(d["P_T"]),
                    flow_z=_opt_arr(d.get("flow_z")), flow_v_x=_opt_arr(d.get("flow_v_x")),
                    flow_density=_opt_arr(d.get("flow_density")), slip_length=_num(d.get("slip_length")),
-                   slip_length_err=_num(d.get("slip_length_err")), v_max=_num(d.get("v_max")), scene=scene)
+                   slip_length_err=_num(d.get("slip_length_err")), v_max=_num(d.get("v_max")),
+                   viscosity=_num(d.get("viscosity")), viscosity_err=_num(d.get("viscosity_err")), scene=scene)
 
     def summary(self) -> str:
         return slit.format_summary(self._data)

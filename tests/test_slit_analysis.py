@@ -11,6 +11,8 @@ import math
 
 import h5py
 import numpy as np
+
+import dpdbridge
 import pytest
 
 from dpdbridge import INPUTS, output, scene as scenes
@@ -119,6 +121,8 @@ def test_a_slit_run_gives_back_the_slip_length_and_viscosity_within_its_noise(tm
     assert abs(eta - ETA) < 4 * eta_err + 0.01 * ETA, (eta, eta_err)
     # and from the parabola's curvature, with its own block error
     assert abs(r["viscosity"] - ETA) < 4 * r["viscosity_err"] and 0 < r["viscosity_err"] < 0.05 * ETA
+    res = dpdbridge.load(path)                   # and the Python API's result has them
+    assert res.viscosity == r["viscosity"] and res.viscosity_err == r["viscosity_err"]
     # the profile it reports: v_x = momentum / density in the gap, None where no liquid is
     v = np.array([np.nan if x is None else x for x in r["flow_v_x"]])
     inner = (z > g["z_bottom"] + 1.0) & (z < g["z_top"] - 1.0)
