@@ -510,3 +510,336 @@ def figure(r, path):
     fig.savefig(path, dpi=130)
     plt.close(fig)
     return path
+
+
+# ------------------------------------------------------------ the prediction from measured parts
+# tau: the start of a drag run's ramp that is left out (the flow between the pads and the
+# lines' dynamic angles settle within a few tau at these speeds)
+RAMP_SETTLE = 10.0
+
+
+def _stiffness(u, F, Fe, upto):
+    """k of F = -k u through the origin, weighted by the errors, over 0 < u <= upto: (k,
+    its error, the u-steps used)."""
+    sel = (u > 0) & (u <= upto + 1e-9) & (Fe > 0)
+    if not sel.any():
+        return float("nan"), float("nan"), 0
+    w = 1.0 / Fe[sel] ** 2
+    k = -float(np.sum(w * u[sel] * F[sel]) / np.sum(w * u[sel] ** 2))
+    return k, float(1.0 / math.sqrt(np.sum(w * u[sel] ** 2))), int(sel.sum())
+
+
+def quasi_static(path):
+    """The driven quasi-static sweep of the bridge (shear.mode = 'steps'): its per-u-step
+    mean force (bridge analysis, block errors), as arrays u, F, F_err over the u-steps that
+    have a force; its measured u1 (the model's where none was measured); the stiffness k
+    at u = 0, a line through the origin weighted by the errors over the u-steps up to
+    u1/2 (the small oscillations' range: past it the lines start to give and the slope
+    falls), and the same line up to u1 (k_to_u1); and F(u) as a function odd in u."""
+    qs = bridge_analysis.analyze(path)
+    u = np.array(qs["u"], dtype=float)
+    F = _arr(qs["F"])
+    Fe = _arr(qs["F_err"])
+    ok = np.isfinite(F) & np.isfinite(Fe)
+    u, F, Fe = u[ok], F[ok], Fe[ok]
+    u1 = qs.get("u1_measured")
+    u1_used = float(u1) if u1 is not None else float(qs["u1_model"])
+    k, k_err, n = _stiffness(u, F, Fe, 0.5 * u1_used)
+    k_u1, k_u1_err, _ = _stiffness(u, F, Fe, u1_used)
+    return {"file": str(path), "u": u, "F": F, "F_err": Fe, "k": k, "k_err": k_err, "k_points": n,
+            "k_upto": 0.5 * u1_used, "k_to_u1": k_u1, "k_to_u1_err": k_u1_err,
+            "u1": None if u1 is None else float(u1), "u1_for_k": u1_used, "u2": qs.get("u2_measured"),
+            "gap": _arr(qs["gap"])[ok] if "gap" in qs else None, "force": odd_force(u, F)}
+
+
+def _arr(x):
+    return np.array([np.nan if v is None else v for v in x], dtype=float)
+
+
+def _interp_weights(u, grid):
+    """For each u, the linear interpolation's weights on the nodes of `grid` (held at its
+    ends), summed: the weight of each node in the mean of the interpolant over the u."""
+    w = np.zeros(grid.size)
+    x = np.clip(np.abs(u), grid[0], grid[-1])
+    k = np.clip(np.searchsorted(grid, x, side="right") - 1, 0, grid.size - 2)
+    f = (x - grid[k]) / (grid[k + 1] - grid[k])
+    np.add.at(w, k, 1.0 - f)
+    np.add.at(w, k + 1, f)
+    return w / max(u.size, 1)
+
+
+def read_ramp(path):
+    """A driven run at constant velocity (shear.mode = 'ramp'): (v, t, u, F) over its
+    ramp, t from the ramp's start (tau), F the fluid's force on the top pad along x without
+    the wall friction's random kicks (force_top_nonrandom, where the run has it; else the
+    full force_top, same mean, far noisier)."""
+    with output.open_run(path) as h5:
+        scene = scenes.of_run(h5, path)
+        if scene["shear"]["mode"] != "ramp":
+            raise ValueError(f"{path}: not a drag run (shear.mode = 'ramp', got {scene['shear']['mode']!r})")
+        steps, u = output.read_observable(h5, "u")
+        name = "force_top_nonrandom" if output.has_observable(h5, "force_top_nonrandom") else "force_top"
+        _, F = output.read_observable(h5, name)
+    eq0, dt = scene["run"]["equilibration"], scene["run"]["dt"]
+    on = steps > eq0
+    return float(scene["shear"]["velocity"]), (steps[on] - eq0) * dt, u.reshape(-1)[on], F[on, 0]
+
+
+def drag_of_ramp(path, qs, settle=RAMP_SETTLE):
+    """One drag run against the quasi-static F_qs(u): the mean of F - F_qs(u) over its
+    ramp after `settle` tau and within the sweep's u (block error of the run's series and,
+    in quadrature, the sweep's errors as they enter the mean of F_qs), and c = -dF / v."""
+    v, t, u, F = read_ramp(str(path))
+    sel = (t >= settle) & (np.abs(u) <= qs["u"][-1] + 1e-9)
+    if sel.sum() < 16:
+        raise ValueError(f"{path}: fewer than 16 samples of the ramp after {settle:g} tau within the sweep's u "
+                         f"(<= {qs['u'][-1]:g})")
+    dF = F[sel] - np.array([qs["force"](x) for x in u[sel]])
+    b = block_average(dF)
+    qs_err = float(math.sqrt(np.sum((_interp_weights(u[sel], qs["u"]) * qs["F_err"]) ** 2)))
+    return {"file": str(path), "velocity": v, "u_range": [float(u[sel][0]), float(u[sel][-1])],
+            "samples": int(sel.sum()), "dF": b.mean, "dF_err_run": b.err, "dF_err_sweep": qs_err,
+            "converged": bool(b.converged), "c": -b.mean / v, "c_err": math.hypot(b.err, qs_err) / v}
+
+
+def drag_fit(ramps):
+    """c of dF = -c v through the origin over the drag runs, weighted by their own errors;
+    the sweep's error, common to every run (the same F_qs under each), added in full:
+    (c, c_err, chi2 of the runs about the line, and the intercept a of dF = a - c v fitted
+    with it free, with its error: a check that dF vanishes as v does)."""
+    v = np.array([r["velocity"] for r in ramps])
+    dF = np.array([r["dF"] for r in ramps])
+    s = np.array([r["dF_err_run"] for r in ramps])
+    common = float(np.mean([r["dF_err_sweep"] for r in ramps]))
+    w = 1.0 / s ** 2
+    c = -float(np.sum(w * v * dF) / np.sum(w * v * v))
+    stat = 1.0 / math.sqrt(float(np.sum(w * v * v)))
+    shift = common * float(np.sum(w * v) / np.sum(w * v * v))
+    chi2 = float(np.sum(w * (dF + c * v) ** 2))
+    a = a_err = float("nan")
+    if v.size >= 3:
+        X = np.stack([np.ones_like(v), -v], axis=1)
+        cov = np.linalg.inv(X.T @ (w[:, None] * X))
+        a = float((cov @ X.T @ (w * dF))[0])
+        a_err = float(math.sqrt(cov[0, 0]))
+    return c, math.hypot(stat, shift), chi2, a, a_err
+
+
+def turning_points(t, u):
+    """Indices of the run's turning points: the largest |u| between successive crossings of
+    u = 0 (the first from the release to the first crossing)."""
+    s = np.sign(u)
+    k = np.flatnonzero((s[:-1] != s[1:]) & (s[:-1] != 0))
+    bounds = [0, *(k + 1).tolist(), u.size]
+    return [a + int(np.argmax(np.abs(u[a:b]))) for a, b in zip(bounds[:-1], bounds[1:]) if b > a]
+
+
+def two_swings_end(t, u):
+    """The index where the first two swings end: the release (at u0) to the far turning
+    point is the first, back to the next turning point the second; the run's end when it
+    has fewer."""
+    tp = turning_points(t, u)
+    return tp[2] if len(tp) > 2 else u.size - 1
+
+
+def pull_while_sliding(data, measured, qs_force):
+    """The released pad's conservative pull while both lines slide (the measured R3 from
+    the release, before the first sample that is not) over the quasi-static F_qs at the
+    same u: (ratio, its error from the pull's block error, samples, the mean pull, the mean
+    F_qs there); nans with fewer than 16 samples."""
+    not3 = np.flatnonzero(measured != "R3")
+    n = int(not3[0]) if not3.size else measured.size
+    if n < 16:
+        return float("nan"), float("nan"), n, float("nan"), float("nan")
+    u = data["u"].reshape(-1)[:n]
+    b = block_average(data["force_top_conservative"][:n, 0])
+    ref = float(np.mean([qs_force(x) for x in u]))
+    return b.mean / ref, abs(b.err / ref), n, b.mean, ref
+
+
+def predict(released, sweep, ramps, poiseuille=None):
+    """Self-alignment predicted from measured parts (docs/alignment.md): the released run
+    (shear.mode = 'released'), the driven quasi-static sweep of the same bridge (`sweep`),
+    the drag runs at constant velocities (`ramps`) and, optionally, a Poiseuille run of the
+    same liquid for its viscosity.  The ODE M u'' = F_qs(u) - c u', F_qs and c measured and
+    nothing fitted, from the release; JSON-ready dict (the keys in docs/alignment.md)."""
+    data, bridge, mass = read(str(released))
+    L, h = float(bridge["L"]), float(bridge["h"])
+    W = float(bridge["width"]) if bridge["pad"] == "strip" else L
+    gamma = float(bridge["surface_tension"])
+    tb, tt = math.radians(bridge["theta_bottom"]), math.radians(bridge["theta_top"])
+    t, u = data["t"], data["u"].reshape(-1)
+    v = data["pad_velocity"][:, 0]
+    u0, v0 = float(u[0]), float(v[0])
+    qs = quasi_static(str(sweep))
+    runs = [drag_of_ramp(p, qs) for p in ramps]
+    c, c_err, chi2, a, a_err = drag_fit(runs)
+    measured = regimes_measured(data["wet_length"], L)
+
+    def model_force(x):
+        return gamma * W * float(model.force(abs(x), h, tb, tt)) * math.copysign(1.0, x)
+
+    u_pred = ode_trajectory(t, u0, v0, mass, qs["force"], c)
+    u_model = ode_trajectory(t, u0, v0, mass, model_force, c)
+    end = two_swings_end(t, u)
+    win = slice(0, end + 1)
+    rms = float(np.sqrt(np.mean((u_pred[win] - u[win]) ** 2)))
+    rms_model = float(np.sqrt(np.mean((u_model[win] - u[win]) ** 2)))
+    dev = np.abs(u_pred - u)
+    parts = np.flatnonzero(dev > 0.3)
+    ratio, ratio_err, n3, pull, pull_ref = pull_while_sliding(data, measured, qs["force"])
+    u1_model = float(model.u1(h, tb, tt))
+    u1 = qs["u1"] if qs["u1"] is not None else u1_model
+    sw = swings(t, u)
+    T, T_err, n_small = small_period(sw, 0.5 * u1)
+    k, k_err = qs["k"], qs["k_err"]
+    T_k = 2 * math.pi * math.sqrt(mass / k) if k > 0 else float("nan")
+    T_k_err = 0.5 * T_k * k_err / k if k > 0 else float("nan")
+    k1 = gamma * W * float(model.k1(0.0, h))
+    res = {"released": str(released), "sweep": str(sweep), "drag_runs": runs, "mass": mass, "L": L, "h": h,
+           "width": W, "theta_bottom": bridge["theta_bottom"], "theta_top": bridge["theta_top"],
+           "surface_tension": gamma, "u0": u0,
+           "regime_order": first_order(measured), "regime_order_model": first_order(model.regime(u, h, tb, tt)),
+           "pull_ratio": ratio, "pull_ratio_err": ratio_err, "pull_samples": n3,
+           "pull": pull, "pull_quasi_static": pull_ref,
+           "pull_F3": gamma * W * float(model.F3(0.0, tb, tt)) * math.copysign(1.0, u0),
+           "drag_c": c, "drag_c_err": c_err, "drag_chi2": chi2, "drag_intercept": a, "drag_intercept_err": a_err,
+           "speed_max": float(np.max(np.abs(v))),
+           "prediction_rms": rms, "prediction_rms_model": rms_model, "prediction_window": float(t[end]),
+           "prediction_parts": float(t[parts[0]]) if parts.size else None,
+           "period": T, "period_err": T_err, "period_swings": n_small, "period_amplitude_below": 0.5 * u1,
+           "period_from_k": T_k, "period_from_k_err": T_k_err, "k": k, "k_err": k_err, "k_points": qs["k_points"],
+           "k_upto": qs["k_upto"], "k_to_u1": qs["k_to_u1"], "k_to_u1_err": qs["k_to_u1_err"],
+           "k1_model": k1, "period_model": 2 * math.pi * math.sqrt(mass / k1),
+           "u1_sweep": qs["u1"], "u2_sweep": qs["u2"], "u1_model": u1_model, "u2_model": float(model.u2(h, tb, tt)),
+           "swings": [list(x) for x in sw], "swings_prediction": [list(x) for x in swings(t, u_pred)],
+           "t": [float(x) for x in t], "u": [float(x) for x in u], "u_prediction": [float(x) for x in u_pred],
+           "u_model": [float(x) for x in u_model],
+           "wet_length": {"bottom": [float(x) for x in data["wet_length"][:, 0]],
+                          "top": [float(x) for x in data["wet_length"][:, 1]]},
+           "regime_measured": [str(r) for r in measured],
+           "quasi_static": {"u": [float(x) for x in qs["u"]], "F": [float(x) for x in qs["F"]],
+                            "F_err": [float(x) for x in qs["F_err"]],
+                            "F_model": [model_force(x) for x in qs["u"]]}}
+    if poiseuille is not None:
+        from . import slit
+        p = slit.analyze(str(poiseuille))
+        eta, b = p["viscosity"], p["slip_length"]
+        res.update({"poiseuille": str(poiseuille), "viscosity": eta, "viscosity_err": p["viscosity_err"],
+                    "slip_length": b, "slip_length_err": p["slip_length_err"],
+                    # the liquid sheared between the pads (Couette, the slip at either face
+                    # adding b to the gap), the menisci's flow and the lines' friction left out
+                    "drag_lubrication": eta * L * W / (h + 2 * b),
+                    "drag_lubrication_err": p["viscosity_err"] * L * W / (h + 2 * b)})
+    return res
+
+
+def _pm(x, e, fmt="{:.4g}"):
+    if x is None or not np.isfinite(x):
+        return "n/a"
+    return fmt.format(x) + ("" if e is None or not np.isfinite(e) else " +- " + f"{e:.2g}")
+
+
+def format_prediction(r):
+    """The prediction's summary, a few lines."""
+    drags = "; ".join(f"v = {d['velocity']:.3g}: F - F_qs = {d['dF']:.3g} +- {math.hypot(d['dF_err_run'], d['dF_err_sweep']):.2g}"
+                      for d in r["drag_runs"])
+    lines = [f"{r['released']}: released pad, M = {r['mass']:g}, from u0 = {r['u0']:.3g} (L = {r['L']:g}, "
+             f"h = {r['h']:g}, theta_b = {r['theta_bottom']:.3g}, theta_t = {r['theta_top']:.3g} deg, "
+             f"gamma = {r['surface_tension']:.4g})",
+             f"regimes in the order they appear: {' -> '.join(r['regime_order'])} (the model's from |u|: "
+             f"{' -> '.join(r['regime_order_model'])})",
+             f"pull while both lines slide ({r['pull_samples']} samples): conservative force "
+             f"{_pm(r['pull'], None)} against the driven sweep's F_qs {_pm(r['pull_quasi_static'], None)} there: "
+             f"ratio {_pm(r['pull_ratio'], r['pull_ratio_err'])} (F3 = {r['pull_F3']:.4g})",
+             f"drag, driven at constant velocity ({drags}): c = {_pm(r['drag_c'], r['drag_c_err'])} "
+             f"(chi2 {r['drag_chi2']:.2g} over {len(r['drag_runs'])} runs; intercept with it free "
+             f"{_pm(r['drag_intercept'], r['drag_intercept_err'])}); the released pad's top speed "
+             f"{r['speed_max']:.3g}"]
+    if "viscosity" in r:
+        lines.append(f"viscosity (Poiseuille) {_pm(r['viscosity'], r['viscosity_err'])}, slip length "
+                     f"{_pm(r['slip_length'], r['slip_length_err'], '{:.3f}')}: lubrication eta L W / (h + 2 b) = "
+                     f"{_pm(r['drag_lubrication'], r['drag_lubrication_err'])}")
+    amps = ", ".join(f"{x[2]:.3g}" for x in r["swings"][:4]) or "none"
+    pamps = ", ".join(f"{x[2]:.3g}" for x in r["swings_prediction"][:4]) or "none"
+    parts = ("never" if r["prediction_parts"] is None else f"first at t = {r['prediction_parts']:.4g} tau")
+    lines += [f"prediction M u'' = F_qs(u) - c u' (nothing fitted): rms {r['prediction_rms']:.3g} r_c over the "
+              f"first two swings (t <= {r['prediction_window']:.4g} tau; the model's F(u) with the same c: "
+              f"{r['prediction_rms_model']:.3g}); it parts from the run by more than 0.3 r_c {parts}",
+              f"half-swing amplitudes: run {amps}; prediction {pamps}",
+              f"period of the swings below u1/2 = {r['period_amplitude_below']:.3g}: "
+              f"{_pm(r['period'], r['period_err'])} tau ({r['period_swings']} half-swings) against "
+              f"2 pi sqrt(M/k) = {_pm(r['period_from_k'], r['period_from_k_err'])}, k = {_pm(r['k'], r['k_err'])} "
+              f"from the sweep's {r['k_points']} u-steps up to u1/2 = {r['k_upto']:.3g} (up to u1: "
+              f"{_pm(r['k_to_u1'], r['k_to_u1_err'])}; model k1 = 2 gamma W / h = {r['k1_model']:.4g}, "
+              f"2 pi sqrt(M/k1) = {r['period_model']:.4g})"]
+    return "\n".join(lines)
+
+
+def prediction_figure(r, path):
+    """The released run against the prediction and the model's ODE (with the measured
+    drag), the regimes shaded, the wet lengths below; on the right the driven sweep's
+    F_qs(u) against the model's and the drag runs' F - F_qs against v."""
+    plt = pyplot()
+    t, u = np.array(r["t"]), np.array(r["u"])
+    fig = plt.figure(figsize=(11.5, 6.4), constrained_layout=True)
+    gs = fig.add_gridspec(2, 2, width_ratios=[2.3, 1], height_ratios=[3, 1.5])
+    ax, axw = fig.add_subplot(gs[0, 0]), fig.add_subplot(gs[1, 0])
+    axf, axd = fig.add_subplot(gs[0, 1]), fig.add_subplot(gs[1, 1])
+    colours = {"R1": "tab:blue", "R2": "tab:orange", "R3": "tab:green"}
+    reg = np.array(r["regime_measured"])
+    k0 = 0
+    for k in range(1, reg.size + 1):
+        if k == reg.size or reg[k] != reg[k0]:
+            ax.axvspan(t[k0], t[min(k, reg.size - 1)], color=colours[reg[k0]], alpha=0.12, lw=0)
+            k0 = k
+    for name, c in colours.items():
+        ax.axvspan(np.nan, np.nan, color=c, alpha=0.12, label=f"{name} (contact lines)")
+    ax.plot(t, u, color="k", lw=1.5, label="released run")
+    ax.plot(t, r["u_prediction"], color="tab:purple", lw=1.3,
+            label=f"prediction: measured F_qs(u), c = {r['drag_c']:.3g} (rms {r['prediction_rms']:.2f})")
+    ax.plot(t, r["u_model"], color="tab:red", ls="--", lw=1.1,
+            label=f"the model's F(u), same c (rms {r['prediction_rms_model']:.2f})")
+    span = max(float(np.max(u) - np.min(u)), 1e-6)
+    ax.set_ylim(float(np.min(u)) - 0.25 * span, float(np.max(u)) + 0.25 * span)   # the run's range
+    ax.axvline(r["prediction_window"], color="0.5", ls=":", lw=1)
+    ax.text(r["prediction_window"], float(np.min(u)) - 0.2 * span, " end of the first two swings", fontsize=7,
+            color="0.4")
+    ax.axhline(0, color="0.3", lw=0.8)
+    ax.set_ylabel("u (r_c)")
+    ax.set_title(f"released pad, M = {r['mass']:g}, u0 = {r['u0']:.3g}: L = {r['L']:g}, h = {r['h']:g}, "
+                 f"theta_b = {r['theta_bottom']:.3g}, theta_t = {r['theta_top']:.3g} deg", fontsize=9)
+    ax.legend(fontsize=7, loc="upper right")
+    for pad, c in (("bottom", "tab:blue"), ("top", "tab:orange")):
+        w = np.array(r["wet_length"][pad])
+        axw.plot(t, w, color=c, lw=0.5, alpha=0.35)
+        axw.plot(t, _running_median(w, SMOOTH), color=c, lw=1.4, label=f"{pad} pad")
+    axw.axhline(r["L"] - DEPINNED, color="0.5", ls=":", lw=1, label=f"L - {DEPINNED:g}: depinned below")
+    axw.set_xlabel("t since release (tau)")
+    axw.set_ylabel("wet length (r_c)")
+    axw.legend(fontsize=7)
+    axw.set_xlim(ax.get_xlim())
+    q = r["quasi_static"]
+    axf.errorbar(q["u"], q["F"], yerr=q["F_err"], fmt="o", ms=3, color="k", label="driven sweep F_qs (gap free)")
+    axf.plot(q["u"], q["F_model"], color="tab:red", ls="--", label="model")
+    axf.set_xlabel("u (r_c)")
+    axf.set_ylabel("F (kT/r_c)")
+    axf.legend(fontsize=7)
+    axf.set_title("the pull, driven quasi-statically", fontsize=9)
+    vs = np.array([d["velocity"] for d in r["drag_runs"]])
+    dF = np.array([d["dF"] for d in r["drag_runs"]])
+    de = np.array([math.hypot(d["dF_err_run"], d["dF_err_sweep"]) for d in r["drag_runs"]])
+    axd.errorbar(vs, dF, yerr=de, fmt="s", ms=4, color="k", label="drag runs")
+    vv = np.linspace(0, vs.max() * 1.1, 20)
+    axd.plot(vv, -r["drag_c"] * vv, color="tab:purple", label=f"-c v, c = {r['drag_c']:.3g} +- {r['drag_c_err']:.2g}")
+    if "drag_lubrication" in r:
+        axd.plot(vv, -r["drag_lubrication"] * vv, color="0.5", ls=":", label=f"eta L W/(h+2b) = {r['drag_lubrication']:.3g}")
+    axd.axvline(r["speed_max"], color="0.6", lw=0.8, ls="-.", label="the released pad's top speed")
+    axd.axhline(0, color="0.3", lw=0.8)
+    axd.set_xlabel("v (r_c/tau)")
+    axd.set_ylabel("F - F_qs (kT/r_c)")
+    axd.legend(fontsize=7)
+    axd.set_title("the drag, driven at constant velocity", fontsize=9)
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+    return path

@@ -191,3 +191,78 @@ def test_the_state_at_release_reports_the_held_force_and_the_wet_lengths_drift()
     assert r["force_model"] == -32.0 and r["force_capillary"] is None and r["force_conservative"] == -41.0
     assert r["wet_drift_per_100tau"] == pytest.approx([0.0, 0.5], abs=1e-9)
     assert alignment.release_state({k: v[:10] for k, v in hold.items()}, 12.0, lambda x: -32.0, None) is None
+
+
+def test_the_drag_fit_through_the_origin_and_its_common_error():
+    """dF = -c v at three velocities with their own errors: c and its error come back, the
+    free intercept is 0 within its error; the sweep's error, the same under every run,
+    adds to c's error as a shift of all three, not averaged down."""
+    c_true = 120.0
+    runs = [{"velocity": v, "dF": -c_true * v + e, "dF_err_run": 0.5, "dF_err_sweep": 0.0}
+            for v, e in ((0.035, 0.3), (0.07, -0.4), (0.14, 0.1))]
+    c, c_err, chi2, a, a_err = alignment.drag_fit(runs)
+    w = np.array([r["velocity"] for r in runs])
+    assert c_err == pytest.approx(0.5 / math.sqrt(np.sum(w * w)), rel=1e-12)
+    assert abs(c - c_true) < 2 * c_err and chi2 < 3.0 and abs(a) < 2 * a_err
+    common = [dict(r, dF_err_sweep=0.4) for r in runs]
+    _, c_err2, *_ = alignment.drag_fit(common)
+    shift = 0.4 * np.sum(w) / np.sum(w * w)
+    assert c_err2 == pytest.approx(math.hypot(c_err, shift), rel=1e-12)
+
+
+def test_the_interpolants_weights_and_the_two_swings_window():
+    grid = np.array([0.0, 0.5, 1.0, 1.5])
+    u = np.array([0.25, 1.0, 2.0, -0.75])                 # |u| beyond the grid is held at its end
+    w = alignment._interp_weights(u, grid)
+    F = np.array([0.0, -1.0, -3.0, -4.0])
+    assert w.sum() == pytest.approx(1.0) and w @ F == pytest.approx(np.mean(np.interp(np.abs(u), grid, F)))
+    t = np.arange(0.0, 100.0, 0.01)
+    u = 3.0 * np.exp(-t / 40.0) * np.cos(2 * np.pi * t / 10.0)
+    tp = alignment.turning_points(t, u)
+    assert tp[0] == 0 and t[tp[1]] == pytest.approx(5.0, abs=0.1) and t[tp[2]] == pytest.approx(10.0, abs=0.1)
+    assert t[alignment.two_swings_end(t, u)] == pytest.approx(10.0, abs=0.1)
+    assert alignment.two_swings_end(t[:600], u[:600]) == 599          # fewer than two swings: the run's end
+
+
+ALIGNMENT_OPTIONS = ["--velocities", "0.05", "0.1", "--du", "0.5", "--sampling", "200", "--poiseuille-steps",
+                     "600", "--jobs", "2", "--quiet"]
+# the contract's keys of alignment.json
+CONTRACT = ("regime_order", "pull_ratio", "pull_ratio_err", "drag_c", "drag_c_err", "prediction_rms", "period",
+            "period_err", "period_from_k", "k", "k1_model")
+
+
+def test_the_alignment_command_runs_its_parts_and_writes_the_prediction(tmp_path, capsys):
+    """`dpdbridge alignment` on a small released bridge (free gap): the driven sweep, two
+    drag runs, the viscosity's slit and the released run, each from the scene's own
+    bridge; alignment.json with the contract's keys, the figure; run again, it skips
+    every finished run and writes the same prediction."""
+    import json
+    from dpdbridge.commands import cli
+    scene = tmp_path / "released.toml"
+    scene.write_text(RELEASED.replace("[shear]", '[shear]\ngap = "free"'))
+    out = tmp_path / "al"
+    args = ["alignment", str(scene), "--out", str(out), "--set", "run.steps=1200"] + ALIGNMENT_OPTIONS
+    assert cli.main(args) == 0
+    r = json.loads((out / "alignment.json").read_text())
+    assert all(k in r for k in CONTRACT), [k for k in CONTRACT if k not in r]
+    assert isinstance(r["regime_order"], list) and r["k1_model"] > 0 and math.isfinite(r["drag_c_err"])
+    assert [d["velocity"] for d in r["drag_runs"]] == [0.05, 0.1]
+    assert r["prediction_rms"] >= 0 and len(r["u_prediction"]) == len(r["u"]) and r["viscosity"] > 0
+    assert (out / "alignment.png").stat().st_size > 10_000
+    for name, mode in (("sweep", "steps"), ("drag_1", "ramp"), ("released", "released")):
+        s = scenes.parse((out / "scenes" / f"{name}.toml").read_text())
+        assert s.shear.mode == mode and s.shear.gap == "free" and s.geometry.L == 12.0 and s.pad.mass == 500.0
+    text = capsys.readouterr().out
+    assert "prediction M u'' = F_qs(u) - c u' (nothing fitted)" in text
+    stamp = (out / "released.h5").stat().st_mtime_ns
+    assert cli.main(args) == 0
+    assert (out / "released.h5").stat().st_mtime_ns == stamp
+    assert json.loads((out / "alignment.json").read_text())["drag_c"] == r["drag_c"]
+
+
+def test_the_alignment_command_refuses_a_scene_that_is_not_released(tmp_path, capsys):
+    from dpdbridge.commands import cli
+    assert cli.main(["alignment", "quickstart", "--out", str(tmp_path / "x"), "--quiet"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "alignment needs a released bridge" in err[0] and "'steps'" in err[0]
+

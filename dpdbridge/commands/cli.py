@@ -17,7 +17,7 @@ from ..errors import CalibrationError, OutputError, RunError, SceneError
 from .errors import CommandError
 
 # subcommand -> module of dpdbridge.commands whose main(args) runs it
-MODULES = {"run": "run", "check": "check", "analyze": "analyze", "bench": "bench", "calibrate": "calibrate",
+MODULES = {"alignment": "alignment", "run": "run", "check": "check", "analyze": "analyze", "bench": "bench", "calibrate": "calibrate",
            "compare": "compare", "export-xyz": "export", "model": "model", "scenes": "scenes", "study": "study",
            "sweep": "sweep"}
 
@@ -152,6 +152,26 @@ def _workflow_parsers(sub):
     w.add_argument("--cluster", choices=("slurm", "pbs"),
                    help="run on a dask-jobqueue cluster set up by the sweep file's [cluster] table")
     w.add_argument("--quiet", action="store_true", help="no progress bar or messages")
+
+    al = sub.add_parser("alignment", help="self-alignment predicted from measured parts: the pull, the drag and "
+                                          "the released run, on Dask, resumable",
+                        epilog="the runs, the JSON keys and the figure: docs/alignment.md")
+    al.add_argument("scene", metavar="SCENE.toml", help="a released bridge (shear.mode = 'released'), or the name of "
+                    "a shipped one (self_alignment)")
+    al.add_argument("--out", required=True, metavar="DIR",
+                    help="folder for the runs (DIR/NAME.h5), their scenes, DIR/alignment.json and DIR/alignment.png")
+    al.add_argument("--jobs", type=int, metavar="N", help="runs at a time, one thread each (default 2)")
+    al.add_argument("--set", action="append", metavar="KEY=VALUE",
+                    help="override a key of the released scene (and so of the runs derived from it)")
+    al.add_argument("--velocities", type=float, nargs="+", metavar="V",
+                    help="the drag runs' pad velocities (r_c/tau; default: 1/4, 1/2 and 1 x the released pad's "
+                         "speed scale sqrt(|F3| u0 / M))")
+    al.add_argument("--du", type=float, help="the driven sweep's u-step (default h/8)")
+    al.add_argument("--sampling", type=int, default=2500, help="the driven sweep's sampling steps per u-step "
+                    "(default 2500)")
+    al.add_argument("--poiseuille-steps", type=int, metavar="N",
+                    help="the viscosity run's steps (default: the shipped poiseuille scene's, 30,000)")
+    al.add_argument("--quiet", action="store_true", help="no progress bar or messages")
 
     b = sub.add_parser("bench", help="throughput of the bulk liquid")
     b.add_argument("--particles", type=int, default=32000)
