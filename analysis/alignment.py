@@ -169,15 +169,16 @@ def small_period(sw, u_limit):
 
 
 def capillary_force(bridge, gamma, W, u_extent):
-    """F(u) of the strip's exact capillary statics (area L h held, `dpdbridge.analysis.capillary2d`)
-    for |u| <= u_extent, as a function odd in u; None for square pads or chemical
-    confinement, which it does not model."""
+    """F(u) of the strip's exact capillary statics (area L h held, the gap held or free
+    as the run's, `dpdbridge.analysis.capillary2d`) for |u| <= u_extent, as a function
+    odd in u; None for square pads or chemical confinement, which it does not model."""
     if bridge["pad"] != "strip" or bridge.get("confinement", "topographic") != "topographic":
         return None
     L, h = float(bridge["L"]), float(bridge["h"])
     tb, tt = math.radians(bridge["theta_bottom"]), math.radians(bridge["theta_top"])
     grid = np.arange(0.0, u_extent + h / 8 + 1e-9, h / 8)
-    states = capillary2d.sweep(grid, L, h, tb, tt, L * h, float(bridge.get("wall_thickness", 1.0)))
+    states = capillary2d.sweep(grid, L, h, tb, tt, L * h, float(bridge.get("wall_thickness", 1.0)),
+                               gap=bridge.get("gap", "fixed"))
     ok = [i for i, st in enumerate(states) if st is not None]
     if len(ok) < 2:
         return None
@@ -688,6 +689,8 @@ def predict(released, sweep, ramps, poiseuille=None):
     dev = np.abs(u_pred - u)
     parts = np.flatnonzero(dev > 0.3)
     ratio, ratio_err, n3, pull, pull_ref = pull_while_sliding(data, measured, qs["force"])
+    cap = capillary_force(bridge, gamma, W, abs(u0))
+    pull_statics = (float(np.mean([cap(x) for x in u[:n3]])) if cap is not None and n3 else None)
     u1_model = float(model.u1(h, tb, tt))
     u1 = qs["u1"] if qs["u1"] is not None else u1_model
     sw = swings(t, u)
@@ -701,7 +704,7 @@ def predict(released, sweep, ramps, poiseuille=None):
            "surface_tension": gamma, "u0": u0,
            "regime_order": first_order(measured), "regime_order_model": first_order(model.regime(u, h, tb, tt)),
            "pull_ratio": ratio, "pull_ratio_err": ratio_err, "pull_samples": n3,
-           "pull": pull, "pull_quasi_static": pull_ref,
+           "pull": pull, "pull_quasi_static": pull_ref, "pull_statics": pull_statics,
            "pull_F3": gamma * W * float(model.F3(0.0, tb, tt)) * math.copysign(1.0, u0),
            "drag_c": c, "drag_c_err": c_err, "drag_chi2": chi2, "drag_intercept": a, "drag_intercept_err": a_err,
            "speed_max": float(np.max(np.abs(v))),
@@ -751,7 +754,8 @@ def format_prediction(r):
              f"{' -> '.join(r['regime_order_model'])})",
              f"pull while both lines slide ({r['pull_samples']} samples): conservative force "
              f"{_pm(r['pull'], None)} against the driven sweep's F_qs {_pm(r['pull_quasi_static'], None)} there: "
-             f"ratio {_pm(r['pull_ratio'], r['pull_ratio_err'])} (F3 = {r['pull_F3']:.4g})",
+             f"ratio {_pm(r['pull_ratio'], r['pull_ratio_err'])} (F3 = {r['pull_F3']:.4g}; the strip's capillary "
+             f"statics there {_pm(r['pull_statics'], None)})",
              f"drag, driven at constant velocity ({drags}): c = {_pm(r['drag_c'], r['drag_c_err'])} "
              f"(chi2 {r['drag_chi2']:.2g} over {len(r['drag_runs'])} runs; intercept with it free "
              f"{_pm(r['drag_intercept'], r['drag_intercept_err'])}); the released pad's top speed "
