@@ -532,11 +532,15 @@ def _stiffness(u, F, Fe, upto):
 
 def quasi_static(path):
     """The driven quasi-static sweep of the bridge (shear.mode = 'steps'): its per-u-step
-    mean force (bridge analysis, block errors), as arrays u, F, F_err over the u-steps that
-    have a force; its measured u1 (the model's where none was measured); the stiffness k
-    at u = 0, a line through the origin weighted by the errors over the u-steps up to
-    u1/2 (the small oscillations' range: past it the lines start to give and the slope
-    falls), and the same line up to u1 (k_to_u1); and F(u) as a function odd in u."""
+    mean force (bridge analysis, block errors) on the way out, as arrays u, F, F_err over
+    the u-steps that have a force, and F(u) odd in u (`force`); where the sweep came back
+    (shear.sweep = 'return'), the same of the way back (`back`: u, F, F_err, force, from
+    u = 0 to the turning point, which both branches share), else None.  Its measured u1
+    (the model's where none was measured); the stiffness k at u = 0 of the branch back
+    where there is one (the branch a released pad's history follows), else of the branch
+    out: a line through the origin weighted by the errors over the u-steps up to u1/2 (the
+    small oscillations' range: past it the lines start to give and the slope falls); and
+    the outbound line up to u1/2 and up to u1 (k_out, k_to_u1)."""
     qs = bridge_analysis.analyze(path)
     u = np.array(qs["u"], dtype=float)
     F = _arr(qs["F"])
@@ -545,9 +549,22 @@ def quasi_static(path):
     u, F, Fe = u[ok], F[ok], Fe[ok]
     u1 = qs.get("u1_measured")
     u1_used = float(u1) if u1 is not None else float(qs["u1_model"])
-    k, k_err, n = _stiffness(u, F, Fe, 0.5 * u1_used)
+    back = None
+    ret = qs.get("return")
+    if ret and ret.get("u"):
+        scale = float(qs["surface_tension"]) * float(qs["length_normal"])
+        ub = np.array(ret["u"], dtype=float)[::-1]
+        Fb = _arr(ret["F_over_gammaL"])[::-1] * scale
+        eb = _arr(ret["F_over_gammaL_err"])[::-1] * scale
+        keep = np.isfinite(Fb) & np.isfinite(eb)
+        ub, Fb, eb = np.append(ub[keep], u[-1]), np.append(Fb[keep], F[-1]), np.append(eb[keep], Fe[-1])
+        back = {"u": ub, "F": Fb, "F_err": eb, "force": odd_force(ub, Fb)}
+    k_out, k_out_err, n_out = _stiffness(u, F, Fe, 0.5 * u1_used)
+    k, k_err, n = (_stiffness(back["u"], back["F"], back["F_err"], 0.5 * u1_used) if back is not None
+                   else (k_out, k_out_err, n_out))
     k_u1, k_u1_err, _ = _stiffness(u, F, Fe, u1_used)
-    return {"file": str(path), "u": u, "F": F, "F_err": Fe, "k": k, "k_err": k_err, "k_points": n,
+    return {"file": str(path), "u": u, "F": F, "F_err": Fe, "back": back, "k": k, "k_err": k_err, "k_points": n,
+            "k_branch": "back" if back is not None else "out", "k_out": k_out, "k_out_err": k_out_err,
             "k_upto": 0.5 * u1_used, "k_to_u1": k_u1, "k_to_u1_err": k_u1_err,
             "u1": None if u1 is None else float(u1), "u1_for_k": u1_used, "u2": qs.get("u2_measured"),
             "gap": _arr(qs["gap"])[ok] if "gap" in qs else None, "force": odd_force(u, F)}
@@ -680,15 +697,23 @@ def predict(released, sweep, ramps, poiseuille=None):
     def model_force(x):
         return gamma * W * float(model.force(abs(x), h, tb, tt)) * math.copysign(1.0, x)
 
-    u_pred = ode_trajectory(t, u0, v0, mass, qs["force"], c)
-    u_model = ode_trajectory(t, u0, v0, mass, model_force, c)
+    # the pad comes back from u0: the sweep's branch back is the one with its history (the
+    # drag runs go out, and are set against the branch out)
+    pull_force = qs["back"]["force"] if qs["back"] is not None else qs["force"]
     end = two_swings_end(t, u)
     win = slice(0, end + 1)
-    rms = float(np.sqrt(np.mean((u_pred[win] - u[win]) ** 2)))
-    rms_model = float(np.sqrt(np.mean((u_model[win] - u[win]) ** 2)))
+
+    def rms_of(force):
+        x = ode_trajectory(t, u0, v0, mass, force, c)
+        return x, float(np.sqrt(np.mean((x[win] - u[win]) ** 2)))
+
+    u_pred, rms = rms_of(pull_force)
+    u_model, rms_model = rms_of(model_force)
+    _, rms_out = rms_of(qs["force"])
     dev = np.abs(u_pred - u)
     parts = np.flatnonzero(dev > 0.3)
-    ratio, ratio_err, n3, pull, pull_ref = pull_while_sliding(data, measured, qs["force"])
+    ratio, ratio_err, n3, pull, pull_ref = pull_while_sliding(data, measured, pull_force)
+    ratio_out, ratio_out_err, _, _, pull_out = pull_while_sliding(data, measured, qs["force"])
     cap = capillary_force(bridge, gamma, W, abs(u0))
     pull_statics = (float(np.mean([cap(x) for x in u[:n3]])) if cap is not None and n3 else None)
     u1_model = float(model.u1(h, tb, tt))
@@ -705,14 +730,17 @@ def predict(released, sweep, ramps, poiseuille=None):
            "regime_order": first_order(measured), "regime_order_model": first_order(model.regime(u, h, tb, tt)),
            "pull_ratio": ratio, "pull_ratio_err": ratio_err, "pull_samples": n3,
            "pull": pull, "pull_quasi_static": pull_ref, "pull_statics": pull_statics,
+           "pull_branch": "back" if qs["back"] is not None else "out", "pull_ratio_out": ratio_out,
+           "pull_ratio_out_err": ratio_out_err, "pull_quasi_static_out": pull_out,
            "pull_F3": gamma * W * float(model.F3(0.0, tb, tt)) * math.copysign(1.0, u0),
            "drag_c": c, "drag_c_err": c_err, "drag_chi2": chi2, "drag_intercept": a, "drag_intercept_err": a_err,
            "speed_max": float(np.max(np.abs(v))),
-           "prediction_rms": rms, "prediction_rms_model": rms_model, "prediction_window": float(t[end]),
+           "prediction_rms": rms, "prediction_rms_model": rms_model, "prediction_rms_out": rms_out, "prediction_window": float(t[end]),
            "prediction_parts": float(t[parts[0]]) if parts.size else None,
            "period": T, "period_err": T_err, "period_swings": n_small, "period_amplitude_below": 0.5 * u1,
            "period_from_k": T_k, "period_from_k_err": T_k_err, "k": k, "k_err": k_err, "k_points": qs["k_points"],
            "k_upto": qs["k_upto"], "k_to_u1": qs["k_to_u1"], "k_to_u1_err": qs["k_to_u1_err"],
+           "k_branch": qs["k_branch"], "k_out": qs["k_out"], "k_out_err": qs["k_out_err"],
            "k1_model": k1, "period_model": 2 * math.pi * math.sqrt(mass / k1),
            "u1_sweep": qs["u1"], "u2_sweep": qs["u2"], "u1_model": u1_model, "u2_model": float(model.u2(h, tb, tt)),
            "swings": [list(x) for x in sw], "swings_prediction": [list(x) for x in swings(t, u_pred)],
@@ -723,7 +751,9 @@ def predict(released, sweep, ramps, poiseuille=None):
            "regime_measured": [str(r) for r in measured],
            "quasi_static": {"u": [float(x) for x in qs["u"]], "F": [float(x) for x in qs["F"]],
                             "F_err": [float(x) for x in qs["F_err"]],
-                            "F_model": [model_force(x) for x in qs["u"]]}}
+                            "F_model": [model_force(x) for x in qs["u"]],
+                            "back": None if qs["back"] is None else
+                            {k: [float(x) for x in qs["back"][k]] for k in ("u", "F", "F_err")}}}
     if poiseuille is not None:
         from . import slit
         p = slit.analyze(str(poiseuille))
@@ -743,6 +773,10 @@ def _pm(x, e, fmt="{:.4g}"):
     return fmt.format(x) + ("" if e is None or not np.isfinite(e) else " +- " + f"{e:.2g}")
 
 
+def _branch(name):
+    return "its branch back from u0" if name == "back" else "its branch out"
+
+
 def format_prediction(r):
     """The prediction's summary, a few lines."""
     drags = "; ".join(f"v = {d['velocity']:.3g}: F - F_qs = {d['dF']:.3g} +- {math.hypot(d['dF_err_run'], d['dF_err_sweep']):.2g}"
@@ -753,9 +787,11 @@ def format_prediction(r):
              f"regimes in the order they appear: {' -> '.join(r['regime_order'])} (the model's from |u|: "
              f"{' -> '.join(r['regime_order_model'])})",
              f"pull while both lines slide ({r['pull_samples']} samples): conservative force "
-             f"{_pm(r['pull'], None)} against the driven sweep's F_qs {_pm(r['pull_quasi_static'], None)} there: "
-             f"ratio {_pm(r['pull_ratio'], r['pull_ratio_err'])} (F3 = {r['pull_F3']:.4g}; the strip's capillary "
-             f"statics there {_pm(r['pull_statics'], None)})",
+             f"{_pm(r['pull'], None)} against the driven sweep's F_qs {_pm(r['pull_quasi_static'], None)} there "
+             f"({_branch(r['pull_branch'])}): ratio {_pm(r['pull_ratio'], r['pull_ratio_err'])}"
+             + (f" (the branch out: {_pm(r['pull_ratio_out'], r['pull_ratio_out_err'])})"
+                if r["pull_branch"] == "back" else "")
+             + f"; F3 = {r['pull_F3']:.4g}, the strip's capillary statics there {_pm(r['pull_statics'], None)}",
              f"drag, driven at constant velocity ({drags}): c = {_pm(r['drag_c'], r['drag_c_err'])} "
              f"(chi2 {r['drag_chi2']:.2g} over {len(r['drag_runs'])} runs; intercept with it free "
              f"{_pm(r['drag_intercept'], r['drag_intercept_err'])}); the released pad's top speed "
@@ -767,14 +803,17 @@ def format_prediction(r):
     amps = ", ".join(f"{x[2]:.3g}" for x in r["swings"][:4]) or "none"
     pamps = ", ".join(f"{x[2]:.3g}" for x in r["swings_prediction"][:4]) or "none"
     parts = ("never" if r["prediction_parts"] is None else f"first at t = {r['prediction_parts']:.4g} tau")
-    lines += [f"prediction M u'' = F_qs(u) - c u' (nothing fitted): rms {r['prediction_rms']:.3g} r_c over the "
-              f"first two swings (t <= {r['prediction_window']:.4g} tau; the model's F(u) with the same c: "
-              f"{r['prediction_rms_model']:.3g}); it parts from the run by more than 0.3 r_c {parts}",
+    out = (f", the branch out: {r['prediction_rms_out']:.3g}" if r["pull_branch"] == "back" else "")
+    lines += [f"prediction M u'' = F_qs(u) - c u' (nothing fitted; F_qs {_branch(r['pull_branch'])}): rms "
+              f"{r['prediction_rms']:.3g} r_c over the first two swings (t <= {r['prediction_window']:.4g} tau; "
+              f"the model's F(u) with the same c: {r['prediction_rms_model']:.3g}{out}); it parts from the run by "
+              f"more than 0.3 r_c {parts}",
               f"half-swing amplitudes: run {amps}; prediction {pamps}",
               f"period of the swings below u1/2 = {r['period_amplitude_below']:.3g}: "
               f"{_pm(r['period'], r['period_err'])} tau ({r['period_swings']} half-swings) against "
               f"2 pi sqrt(M/k) = {_pm(r['period_from_k'], r['period_from_k_err'])}, k = {_pm(r['k'], r['k_err'])} "
-              f"from the sweep's {r['k_points']} u-steps up to u1/2 = {r['k_upto']:.3g} (up to u1: "
+              f"from the sweep's {r['k_points']} u-steps up to u1/2 = {r['k_upto']:.3g}, {_branch(r['k_branch'])} "
+              f"(the branch out: {_pm(r['k_out'], r['k_out_err'])}, up to u1: "
               f"{_pm(r['k_to_u1'], r['k_to_u1_err'])}; model k1 = 2 gamma W / h = {r['k1_model']:.4g}, "
               f"2 pi sqrt(M/k1) = {r['period_model']:.4g})"]
     return "\n".join(lines)
@@ -824,7 +863,10 @@ def prediction_figure(r, path):
     axw.legend(fontsize=7)
     axw.set_xlim(ax.get_xlim())
     q = r["quasi_static"]
-    axf.errorbar(q["u"], q["F"], yerr=q["F_err"], fmt="o", ms=3, color="k", label="driven sweep F_qs (gap free)")
+    axf.errorbar(q["u"], q["F"], yerr=q["F_err"], fmt="o", ms=3, color="k", label="driven sweep F_qs, out")
+    if q.get("back"):
+        axf.errorbar(q["back"]["u"], q["back"]["F"], yerr=q["back"]["F_err"], fmt="s", ms=3, mfc="none",
+                     color="tab:purple", label="... and back (the prediction's)")
     axf.plot(q["u"], q["F_model"], color="tab:red", ls="--", label="model")
     axf.set_xlabel("u (r_c)")
     axf.set_ylabel("F (kT/r_c)")

@@ -232,10 +232,12 @@ CONTRACT = ("regime_order", "pull_ratio", "pull_ratio_err", "drag_c", "drag_c_er
 
 
 def test_the_alignment_command_runs_its_parts_and_writes_the_prediction(tmp_path, capsys):
-    """`dpdbridge alignment` on a small released bridge (free gap): the driven sweep, two
-    drag runs, the viscosity's slit and the released run, each from the scene's own
-    bridge; alignment.json with the contract's keys, the figure; run again, it skips
-    every finished run and writes the same prediction."""
+    """`dpdbridge alignment` on a small released bridge (free gap): the driven sweep out
+    and back, two drag runs, the viscosity's slit and the released run, each from the
+    scene's own bridge; alignment.json with the contract's keys, the pull and k from the
+    sweep's branch back, the figure; run again, it skips every finished run and writes the
+    same prediction; asked for other runs into the same folder, it refuses in one line
+    before it runs anything."""
     import json
     from dpdbridge.commands import cli
     scene = tmp_path / "released.toml"
@@ -249,15 +251,23 @@ def test_the_alignment_command_runs_its_parts_and_writes_the_prediction(tmp_path
     assert [d["velocity"] for d in r["drag_runs"]] == [0.05, 0.1]
     assert r["prediction_rms"] >= 0 and len(r["u_prediction"]) == len(r["u"]) and r["viscosity"] > 0
     assert (out / "alignment.png").stat().st_size > 10_000
+    assert r["pull_branch"] == r["k_branch"] == "back" and r["quasi_static"]["back"]["u"][0] == 0.0
+    assert r["quasi_static"]["back"]["u"][-1] == r["quasi_static"]["u"][-1]      # the turning point, shared
+    assert scenes.parse((out / "scenes" / "sweep.toml").read_text()).shear.sweep == "return"
     for name, mode in (("sweep", "steps"), ("drag_1", "ramp"), ("released", "released")):
         s = scenes.parse((out / "scenes" / f"{name}.toml").read_text())
         assert s.shear.mode == mode and s.shear.gap == "free" and s.geometry.L == 12.0 and s.pad.mass == 500.0
     text = capsys.readouterr().out
-    assert "prediction M u'' = F_qs(u) - c u' (nothing fitted)" in text
+    assert "prediction M u'' = F_qs(u) - c u' (nothing fitted; F_qs its branch back from u0)" in text
     stamp = (out / "released.h5").stat().st_mtime_ns
     assert cli.main(args) == 0
     assert (out / "released.h5").stat().st_mtime_ns == stamp
     assert json.loads((out / "alignment.json").read_text())["drag_c"] == r["drag_c"]
+    capsys.readouterr()
+    other = [a if a != "0.1" else "0.2" for a in args]
+    assert cli.main(other) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "drag_2.h5: run from another scene" in err[0] and "shear.velocity" in err[0]
 
 
 def test_the_alignment_command_refuses_a_scene_that_is_not_released(tmp_path, capsys):

@@ -3,8 +3,9 @@
 From one released scene (shear.mode = 'released') it plans and runs, on Dask as `sweep`
 does (resumable: a run stopped is continued; a finished one is skipped):
 
-* ``sweep``: the same bridge driven quasi-statically with the gap free (shear.mode =
-  'steps', u = 0 to u0 in steps of du, h/8 unless --du) -- the pull F_qs(u);
+* ``sweep``: the same bridge driven quasi-statically with its gap (shear.mode = 'steps',
+  u = 0 to u0 and back in steps of du, h/8 unless --du) -- the pull F_qs(u) out and back
+  (the released pad comes back from u0: the branch back is the one with its history);
 * ``drag_1..3``: the same bridge driven at the constant velocities v (shear.mode = 'ramp',
   from u = 0 to u0) -- the drag, F - F_qs(u) = -c v; by default v = (1/4, 1/2, 1) x the
   speed the released pad would reach at u = 0 if F3 pulled it without drag,
@@ -23,7 +24,7 @@ import math
 from pathlib import Path
 
 from .. import INPUTS, api, derived, estimate, scene as scenes
-from ..errors import SceneError
+from ..errors import OutputError, SceneError
 from ..jsonsafe import dumps as json_dumps
 from ..shear import protocol_of, total_steps
 from .errors import CommandError
@@ -92,8 +93,8 @@ def plan(scene_arg, sets, out, velocities=None, du=None, sampling=STEP_SAMPLING,
     velocities = velocities or default_velocities(scene)
     if len(velocities) < 2 or any(not v > 0 for v in velocities):
         raise CommandError(f"--velocities {' '.join(map(str, velocities))}: give at least two, each > 0")
-    runs = [("sweep", _driven(scene, mode="steps", du=du, u_end=u_end, equilibration=STEP_EQUILIBRATION,
-                              sampling=sampling, move_velocity=MOVE_VELOCITY))]
+    runs = [("sweep", _driven(scene, mode="steps", sweep="return", du=du, u_end=u_end,
+                              equilibration=STEP_EQUILIBRATION, sampling=sampling, move_velocity=MOVE_VELOCITY))]
     for k, v in enumerate(velocities, 1):
         runs.append((f"drag_{k}", _driven(scene, mode="ramp", du=du, u_end=u_end, velocity=float(v))))
     pois = _as_dict(api.read_scene(INPUTS / "poiseuille.toml"))
@@ -113,6 +114,26 @@ def plan(scene_arg, sets, out, velocities=None, du=None, sampling=STEP_SAMPLING,
     return checked
 
 
+def _changed_key(path, scene):
+    """The first key ("section.key") in which the scene stored in the run file `path`
+    differs from `scene` (the threads a run took, and the steps of a run whose scene
+    leaves them to its protocol, aside), or None."""
+    from .. import output
+    try:
+        with output.open_run(path) as h5:
+            stored = api.read_scene(scenes.of_run(h5, str(path)))
+    except (OSError, OutputError, SceneError):
+        return None           # a file killed before its first write: the run starts it again
+    for name, section in scene.items():
+        a, b = dict(stored[name].items()), dict(section.items())
+        for key in sorted(set(a) | set(b)):
+            if (name, key) == ("run", "threads") or ((name, key) == ("run", "steps") and b.get(key) is None):
+                continue      # the threads it took, and the protocol's length the job gave it
+            if a.get(key) != b.get(key):
+                return f"{name}.{key}"
+    return None
+
+
 def main(args):
     log = logger(args.quiet)
     out = Path(args.out).resolve()
@@ -128,7 +149,13 @@ def main(args):
         text = scenes.dumps(d)
         if not path.exists() or path.read_text() != text:
             path.write_text(text)
-        jobs.append(Job(name, out / f"{name}.h5", [str(path)], total_steps(scene.run, protocol_of(scene)),
+        run = out / f"{name}.h5"
+        if run.exists():
+            key = _changed_key(run, scene)
+            if key is not None:
+                raise CommandError(f"{run}: run from another scene than alignment plans now ({key} differs): "
+                                   f"remove it, or give another --out")
+        jobs.append(Job(name, run, [str(path)], total_steps(scene.run, protocol_of(scene)),
                         estimate.particles(scene)))
     # the longest first: the last to start should not be the one that ends last
     jobs.sort(key=lambda j: -j.steps * j.particles)
