@@ -172,7 +172,8 @@ def test_runs_are_the_runs_tables_times_the_product_of_vary(tmp_path):
 def test_the_table_i_sweep_is_the_shipped_scenes():
     """table1.toml gives the 18 strip scenes of inputs/paper exactly; on the default smooth
     walls every one resolves its angles; on particle walls those outside that table's
-    calibrated range (0, 10 and 35 degrees) name its range."""
+    calibrated range (0, 10 and 35 degrees) name its range.  table1_square.toml gives the
+    six square ones."""
     sw = sweepfile.load(INPUTS / "paper" / "table1.toml")
     assert len(sw.runs) == 18
     base = scenes.load_text(sw.base)
@@ -187,6 +188,15 @@ def test_the_table_i_sweep_is_the_shipped_scenes():
         except SceneError as e:
             assert "outside the calibrated range" in str(e)
     assert sorted(set(checked)) == ["50-50", "65-50", "65-80"] and len(checked) == 9
+    # and the square pads' sweep, its six scenes at AR 1/10
+    sq = sweepfile.load(INPUTS / "paper" / "table1_square.toml")
+    assert len(sq.runs) == 6
+    base = scenes.load_text(sq.base)
+    for name, values in sq.runs.items():
+        sc = scenes.parse(base, overrides=sweepfile.overrides(values))
+        assert sc == scenes.parse(scenes.load_text(INPUTS / "paper" / f"{name}.toml")), name
+        assert sc.geometry.pad == "square" and sc.geometry.L == 40.0 and sc.shear.gap == "free"
+        derived.resolve(sc)
 
 
 def test_compare_reads_the_runs_a_sweep_marks_done(tmp_path, capsys):

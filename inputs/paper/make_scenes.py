@@ -2,8 +2,9 @@
 displacements", Microfluid. Nanofluid. 18, 695–708 (2015): python inputs/paper/make_scenes.py
 
 Pairs theta_b-theta_t of Table I at AR = h/L = 1/40, 1/20, 1/10, strip pads (periodic
-along y, W = 4 r_c), topographic confinement, and one square-pad scene; and table1.toml,
-the sweep of the 18 strip scenes (`dpdbridge sweep`).
+along y, W = 4 r_c), topographic confinement; the six pairs on square pads (L x L) at
+AR 1/10; table1.toml, the sweep of the 18 strip scenes, and table1_square.toml, the sweep
+of the six square ones (`dpdbridge sweep`).
 
 Resolution: h = 4 r_c.  The liquid-vapour interface of the default liquid is about
 1 r_c wide, so h = 4 r_c is the smallest gap whose meniscus is mostly liquid rather than
@@ -31,6 +32,10 @@ at once and a free gap has no state.  The paper's runs confined the lines to the
 perimeters; here a chemical step does it: flat plates whose surroundings have no
 attraction (A_sw_of = 0, a non-wetting surface near 180 degrees), which holds a line at
 any angle from theta to about 180 degrees (the statics' 'held' edge).
+
+Square pads take the strips' fill: the adsorbed excess scales with the pads' area, as the
+volume does; the lateral menisci of a square bridge (absent on a strip) are not in that
+measurement, so a square run's gap at rest (`dpdbridge analyze`) says how far it holds.
 """
 
 import math
@@ -143,18 +148,36 @@ def scene(tb, tt, ar_name, ar, pad="strip"):
     return TEMPLATE.format(ar_name=ar_name.replace("-", "/"), **values(tb, tt, ar, pad))
 
 
+SQUARE_HEAD = """# Table I of Mastrangeli et al., Microfluid. Nanofluid. 18, 695 (2015) on its own
+# geometry: the six pairs theta_b-theta_t on square pads at AR = 1/10 (L = 40, h = 4), one
+# run per scene square_PAIR_AR1-10.toml of this folder, with the same name (written by
+# inputs/paper/make_scenes.py).
+#   dpdbridge sweep inputs/paper/table1_square.toml --out table1_square
+#   dpdbridge compare --sweep inputs/paper/table1_square.toml table1_square --out table1_square.md
+
+base = "{base}"
+"""
+
+
+def sweep_file(head, base, names, pad):
+    runs = []
+    for stem, tb, tt, _, ar in names:
+        v = values(tb, tt, ar, pad)
+        around = '\n"wetting.A_sw_of" = 0.0' if v["confinement"] == "chemical" else ""
+        runs.append(SWEEP_RUN.format(name=stem, around_run=around, **v))
+    return head.format(base=base) + "".join(runs)
+
+
 def main():
     here = Path(__file__).parent
     names = [(f"strip_{tb}-{tt}_AR{name}", tb, tt, name, ar) for tb, tt in PAIRS for name, ar in ARS.items()]
+    squares = [(f"square_{tb}-{tt}_AR1-10", tb, tt, "1-10", 1 / 10) for tb, tt in PAIRS]
     for stem, tb, tt, name, ar in names:
         (here / f"{stem}.toml").write_text(scene(tb, tt, name, ar))
-    (here / "square_65-80_AR1-10.toml").write_text(scene(65, 80, "1-10", 1 / 10, pad="square"))
-    runs = []
-    for stem, tb, tt, _, ar in names:
-        v = values(tb, tt, ar)
-        around = '\n"wetting.A_sw_of" = 0.0' if v["confinement"] == "chemical" else ""
-        runs.append(SWEEP_RUN.format(name=stem, around_run=around, **v))
-    (here / "table1.toml").write_text(SWEEP_HEAD.format(base="strip_65-50_AR1-10.toml") + "".join(runs))
+    for stem, tb, tt, name, ar in squares:
+        (here / f"{stem}.toml").write_text(scene(tb, tt, name, ar, pad="square"))
+    (here / "table1.toml").write_text(sweep_file(SWEEP_HEAD, "strip_65-50_AR1-10.toml", names, "strip"))
+    (here / "table1_square.toml").write_text(sweep_file(SQUARE_HEAD, "square_65-50_AR1-10.toml", squares, "square"))
 
 
 if __name__ == "__main__":
