@@ -10,7 +10,7 @@ neither numba nor the analysis.
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-__version__ = "0.2.0"
+__version__ = "0.2.1"
 
 # the shipped scene files and calibration tables: inside the package in a wheel install
 # (pyproject.toml maps the top-level inputs/ folder there), beside it in a source tree
