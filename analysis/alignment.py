@@ -49,6 +49,7 @@ from scipy.optimize import curve_fit, least_squares
 from dpdbridge import output, scene as scenes
 
 from . import bridge as bridge_analysis, capillary2d, model
+from .bridge import _arr_or_nan
 from .blocking import block_average
 from .plotting import pyplot
 
@@ -147,11 +148,16 @@ def fit_constant_force(t, u, sel):
     return float(coef[2]), float(math.sqrt(cov[2, 2])), float(coef[1]), float(coef[0])
 
 
+def _crossings(u):
+    """Indices k where u changes sign between samples k and k + 1."""
+    s = np.sign(u)
+    return np.flatnonzero((s[:-1] != s[1:]) & (s[:-1] != 0))
+
+
 def swings(t, u):
     """The half-swings between successive crossings of u = 0 (linearly interpolated):
     [(t_start, half_period, amplitude)], amplitude the largest |u| between the crossings."""
-    s = np.sign(u)
-    k = np.flatnonzero((s[:-1] != s[1:]) & (s[:-1] != 0))
+    k = _crossings(u)
     tc = t[k] - u[k] * (t[k + 1] - t[k]) / (u[k + 1] - u[k])
     out = []
     for a, b, ka, kb in zip(tc[:-1], tc[1:], k[:-1], k[1:]):
@@ -397,12 +403,8 @@ def analyze(path, discard=0, quasi_static=None):
         res["ode_measured"] = _ode_result(t, u, float(v[0]), mass, measured_force, u1_model, F, v)
         res["ode_measured"]["sweep"] = str(quasi_static)
         # the measured stiffness below u1: a line through the origin, weighted by the errors
-        Fe = np.array(qs["F_err"], dtype=float)
-        sel = (qu > 0) & (qu <= u1_model) & np.isfinite(qf) & (Fe > 0)
-        if sel.any():
-            w = 1.0 / Fe[sel] ** 2
-            k = -float(np.sum(w * qu[sel] * qf[sel]) / np.sum(w * qu[sel] ** 2))
-            k_err = float(1.0 / math.sqrt(np.sum(w * qu[sel] ** 2)))
+        k, k_err, n = _stiffness(qu, qf, np.array(qs["F_err"], dtype=float), u1_model)
+        if n:
             res["k_quasi_static"], res["k_quasi_static_err"] = k, k_err
             res["period_quasi_static"] = 2 * math.pi * math.sqrt(mass / k) if k > 0 else None
             res["period_quasi_static_err"] = (0.5 * res["period_quasi_static"] * k_err / k) if k > 0 else None
@@ -464,15 +466,10 @@ def format_summary(r):
     return "\n".join(lines)
 
 
-def figure(r, path):
-    """u(t) with the measured regimes shaded and the ODE trajectories, and the wet lengths
-    below: the analogue of the paper's Fig. 6."""
-    plt = pyplot()
-    t, u = np.array(r["t"]), np.array(r["u"])
-    fig, (ax, axw) = plt.subplots(2, 1, figsize=(8.5, 6.0), sharex=True, gridspec_kw={"height_ratios": [3, 1.4]},
-                                  constrained_layout=True)
+def _shade_regimes(ax, t, regimes):
+    """Shade each stretch of one measured regime on ax over t, with a legend entry each."""
     colours = {"R1": "tab:blue", "R2": "tab:orange", "R3": "tab:green"}
-    reg = np.array(r["regime_measured"])
+    reg = np.array(regimes)
     k0 = 0
     for k in range(1, reg.size + 1):
         if k == reg.size or reg[k] != reg[k0]:
@@ -480,6 +477,30 @@ def figure(r, path):
             k0 = k
     for name, c in colours.items():
         ax.axvspan(np.nan, np.nan, color=c, alpha=0.12, label=f"{name} (contact lines)")
+
+
+def _wet_lengths(axw, t, r):
+    """Each pad's wet length against t (raw and its running median), and the threshold
+    below which its line counts as depinned."""
+    for pad, c in (("bottom", "tab:blue"), ("top", "tab:orange")):
+        w = np.array(r["wet_length"][pad])
+        axw.plot(t, w, color=c, lw=0.6, alpha=0.4)
+        axw.plot(t, _running_median(w, SMOOTH), color=c, lw=1.5,
+                 label=f"{pad} pad (running median of {SMOOTH} samples)")
+    axw.axhline(r["L"] - DEPINNED, color="0.5", ls=":", lw=1, label=f"L - {DEPINNED:g}: depinned below")
+    axw.set_xlabel("t since release (tau)")
+    axw.set_ylabel("wet length (r_c)")
+    axw.legend(fontsize=7)
+
+
+def figure(r, path):
+    """u(t) with the measured regimes shaded and the ODE trajectories, and the wet lengths
+    below: the analogue of the paper's Fig. 6."""
+    plt = pyplot()
+    t, u = np.array(r["t"]), np.array(r["u"])
+    fig, (ax, axw) = plt.subplots(2, 1, figsize=(8.5, 6.0), sharex=True, gridspec_kw={"height_ratios": [3, 1.4]},
+                                  constrained_layout=True)
+    _shade_regimes(ax, t, r["regime_measured"])
     ax.plot(t, u, color="k", lw=1.5, label="simulation")
     ax.plot(t, r["ode_model"]["u"], ls="--", color="tab:red",
             label=f"ODE, model F(u), c = {r['ode_model']['drag']:.3g}")
@@ -498,16 +519,7 @@ def figure(r, path):
     ax.set_title(f"{r['file'].split('/')[-1]}: released pad, M = {r['mass']:g}; theta_b = {r['theta_bottom']:g}, "
                  f"theta_t = {r['theta_top']:g} deg", fontsize=9)
     ax.legend(fontsize=7, loc="upper right")
-    for pad, c in (("bottom", "tab:blue"), ("top", "tab:orange")):
-        w = np.array(r["wet_length"][pad])
-        smooth = _running_median(w, SMOOTH)
-        axw.plot(t, w, color=c, lw=0.6, alpha=0.4)
-        axw.plot(t, smooth, color=c, lw=1.5, label=f"{pad} pad (running median of {SMOOTH} samples)")
-    axw.axhline(r["L"] - DEPINNED, color="0.5", ls=":", lw=1)
-    axw.plot([], [], color="0.5", ls=":", lw=1, label=f"L - {DEPINNED:g}: depinned below")
-    axw.set_xlabel("t since release (tau)")
-    axw.set_ylabel("wet length (r_c)")
-    axw.legend(fontsize=7)
+    _wet_lengths(axw, t, r)
     fig.savefig(path, dpi=130)
     plt.close(fig)
     return path
@@ -522,7 +534,7 @@ RAMP_SETTLE = 10.0
 def _stiffness(u, F, Fe, upto):
     """k of F = -k u through the origin, weighted by the errors, over 0 < u <= upto: (k,
     its error, the u-steps used)."""
-    sel = (u > 0) & (u <= upto + 1e-9) & (Fe > 0)
+    sel = (u > 0) & (u <= upto + 1e-9) & np.isfinite(F) & (Fe > 0)
     if not sel.any():
         return float("nan"), float("nan"), 0
     w = 1.0 / Fe[sel] ** 2
@@ -543,8 +555,8 @@ def quasi_static(path):
     the outbound line up to u1/2 and up to u1 (k_out, k_to_u1)."""
     qs = bridge_analysis.analyze(path)
     u = np.array(qs["u"], dtype=float)
-    F = _arr(qs["F"])
-    Fe = _arr(qs["F_err"])
+    F = _arr_or_nan(qs["F"])
+    Fe = _arr_or_nan(qs["F_err"])
     ok = np.isfinite(F) & np.isfinite(Fe)
     u, F, Fe = u[ok], F[ok], Fe[ok]
     u1 = qs.get("u1_measured")
@@ -554,8 +566,8 @@ def quasi_static(path):
     if ret and ret.get("u"):
         scale = float(qs["surface_tension"]) * float(qs["length_normal"])
         ub = np.array(ret["u"], dtype=float)[::-1]
-        Fb = _arr(ret["F_over_gammaL"])[::-1] * scale
-        eb = _arr(ret["F_over_gammaL_err"])[::-1] * scale
+        Fb = _arr_or_nan(ret["F_over_gammaL"])[::-1] * scale
+        eb = _arr_or_nan(ret["F_over_gammaL_err"])[::-1] * scale
         keep = np.isfinite(Fb) & np.isfinite(eb)
         ub, Fb, eb = np.append(ub[keep], u[-1]), np.append(Fb[keep], F[-1]), np.append(eb[keep], Fe[-1])
         back = {"u": ub, "F": Fb, "F_err": eb, "force": odd_force(ub, Fb)}
@@ -567,11 +579,7 @@ def quasi_static(path):
             "k_branch": "back" if back is not None else "out", "k_out": k_out, "k_out_err": k_out_err,
             "k_upto": 0.5 * u1_used, "k_to_u1": k_u1, "k_to_u1_err": k_u1_err,
             "u1": None if u1 is None else float(u1), "u1_for_k": u1_used, "u2": qs.get("u2_measured"),
-            "gap": _arr(qs["gap"])[ok] if "gap" in qs else None, "force": odd_force(u, F)}
-
-
-def _arr(x):
-    return np.array([np.nan if v is None else v for v in x], dtype=float)
+            "gap": _arr_or_nan(qs["gap"])[ok] if "gap" in qs else None, "force": odd_force(u, F)}
 
 
 def _interp_weights(u, grid):
@@ -646,9 +654,7 @@ def drag_fit(ramps):
 def turning_points(t, u):
     """Indices of the run's turning points: the largest |u| between successive crossings of
     u = 0 (the first from the release to the first crossing)."""
-    s = np.sign(u)
-    k = np.flatnonzero((s[:-1] != s[1:]) & (s[:-1] != 0))
-    bounds = [0, *(k + 1).tolist(), u.size]
+    bounds = [0, *(_crossings(u) + 1).tolist(), u.size]
     return [a + int(np.argmax(np.abs(u[a:b]))) for a, b in zip(bounds[:-1], bounds[1:]) if b > a]
 
 
@@ -709,7 +715,7 @@ def predict(released, sweep, ramps, poiseuille=None):
 
     u_pred, rms = rms_of(pull_force)
     u_model, rms_model = rms_of(model_force)
-    _, rms_out = rms_of(qs["force"])
+    rms_out = rms_of(qs["force"])[1] if qs["back"] is not None else rms
     dev = np.abs(u_pred - u)
     parts = np.flatnonzero(dev > 0.3)
     ratio, ratio_err, n3, pull, pull_ref = pull_while_sliding(data, measured, pull_force)
@@ -829,15 +835,7 @@ def prediction_figure(r, path):
     gs = fig.add_gridspec(2, 2, width_ratios=[2.3, 1], height_ratios=[3, 1.5])
     ax, axw = fig.add_subplot(gs[0, 0]), fig.add_subplot(gs[1, 0])
     axf, axd = fig.add_subplot(gs[0, 1]), fig.add_subplot(gs[1, 1])
-    colours = {"R1": "tab:blue", "R2": "tab:orange", "R3": "tab:green"}
-    reg = np.array(r["regime_measured"])
-    k0 = 0
-    for k in range(1, reg.size + 1):
-        if k == reg.size or reg[k] != reg[k0]:
-            ax.axvspan(t[k0], t[min(k, reg.size - 1)], color=colours[reg[k0]], alpha=0.12, lw=0)
-            k0 = k
-    for name, c in colours.items():
-        ax.axvspan(np.nan, np.nan, color=c, alpha=0.12, label=f"{name} (contact lines)")
+    _shade_regimes(ax, t, r["regime_measured"])
     ax.plot(t, u, color="k", lw=1.5, label="released run")
     ax.plot(t, r["u_prediction"], color="tab:purple", lw=1.3,
             label=f"prediction: measured F_qs(u), c = {r['drag_c']:.3g} (rms {r['prediction_rms']:.2f})")
@@ -853,14 +851,7 @@ def prediction_figure(r, path):
     ax.set_title(f"released pad, M = {r['mass']:g}, u0 = {r['u0']:.3g}: L = {r['L']:g}, h = {r['h']:g}, "
                  f"theta_b = {r['theta_bottom']:.3g}, theta_t = {r['theta_top']:.3g} deg", fontsize=9)
     ax.legend(fontsize=7, loc="upper right")
-    for pad, c in (("bottom", "tab:blue"), ("top", "tab:orange")):
-        w = np.array(r["wet_length"][pad])
-        axw.plot(t, w, color=c, lw=0.5, alpha=0.35)
-        axw.plot(t, _running_median(w, SMOOTH), color=c, lw=1.4, label=f"{pad} pad")
-    axw.axhline(r["L"] - DEPINNED, color="0.5", ls=":", lw=1, label=f"L - {DEPINNED:g}: depinned below")
-    axw.set_xlabel("t since release (tau)")
-    axw.set_ylabel("wet length (r_c)")
-    axw.legend(fontsize=7)
+    _wet_lengths(axw, t, r)
     axw.set_xlim(ax.get_xlim())
     q = r["quasi_static"]
     axf.errorbar(q["u"], q["F"], yerr=q["F_err"], fmt="o", ms=3, color="k", label="driven sweep F_qs, out")
