@@ -557,12 +557,14 @@ def _check_released(scene, released):
     sh, pad = scene.shear, scene.pad
     body = released or sh.gap == "free"
     if not body:
-        for k in ("mass", "density", "damping"):
+        for k in ("mass", "density", "damping", "mass_z"):
             if pad[k]:
                 raise SceneError(f"pad.{k}: only for a top pad that is a body (shear.mode = 'released' or shear.gap "
                                  f"= 'free')")
     if pad.mass is not None and pad.density is not None:
         raise SceneError("pad: give one of pad.mass and pad.density")
+    if pad.mass_z is not None and sh.gap != "free":
+        raise SceneError("pad.mass_z: only with shear.gap = 'free' (a held gap has no z inertia)")
     if not released:
         if pad.load:
             raise SceneError("pad.load: only for shear.mode = 'released' (a driven pad with a free gap has shear.load)")

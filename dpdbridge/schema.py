@@ -170,6 +170,10 @@ SCHEMA = {
                     "neither, the pad's box at geometry.density", optional=True, positive=True),
         "density": Key("float", None, "the top pad's mass per volume of its box (L x width x wall_thickness); give "
                        "this or pad.mass", optional=True, positive=True),
+        "mass_z": Key("float", None, "the top pad's inertia along z with a free gap, when it is not pad.mass: a "
+                      "heavy released pad whose gap follows the bridge's vertical equilibrium as fast as a light "
+                      "one's (a chip's vertical motion is far stiffer and faster than its sliding); left out: "
+                      "pad.mass", optional=True, positive=True),
         "load": Key("float", 0.0, "released top pad: a constant force pushing it towards the bottom pad (its "
                     "weight), along -z; acts with shear.gap = 'free'", low=0.0),
         "damping": Key("float", 0.0, "top pad that is a body: a drag on it, -damping x its velocity along its free "

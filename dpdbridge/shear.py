@@ -290,9 +290,10 @@ class PadBody:
 
     body = True
 
-    def __init__(self, protocol, mass, load, damping, free_z, solid="top"):
+    def __init__(self, protocol, mass, load, damping, free_z, solid="top", mass_z=None):
         self.protocol = protocol
         self.mass = float(mass)
+        self.mass_z = float(mass if mass_z is None else mass_z)
         self.load = float(load)
         self.damping = float(damping)
         self.releases = protocol.mode == "released"
@@ -308,6 +309,8 @@ class PadBody:
     def describe(self):
         axes = ("x and z" if self.free_z else "x") if self.releases else "z (a free gap)"
         extra = "".join(f", {k} {v:g}" for k, v in (("load", self.load), ("damping", self.damping)) if v)
+        if self.free_z and self.mass_z != self.mass:
+            extra += f", mass {self.mass_z:g} along z"
         return f"{self.protocol.describe()}; the pad: mass {self.mass:g}, free along {axes}{extra}"
 
     def released(self, step):
@@ -364,7 +367,8 @@ class PadBody:
         if not free.any():
             return
         f = self.f + self.f_contact + np.where(self._thermal(st.step), self.f_thermal, 0.0)
-        a = (f - self.damping * self.v - np.array([0.0, 0.0, self.load])) / self.mass
+        a = (f - self.damping * self.v - np.array([0.0, 0.0, self.load])) / np.array([self.mass, self.mass,
+                                                                                         self.mass_z])
         self.v = np.where(free, self.v + 0.5 * dt * a, self.v)
 
     def take(self, impulse, step, thermal=False):

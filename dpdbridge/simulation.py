@@ -160,7 +160,8 @@ class Simulation:
             density = pad.density or (None if pad.mass else sc.geometry.density)
             mass = pad.mass or density * g["L"] * width * g["t"]
             load = pad.load if sh.mode == "released" else sh.load
-            self.walls.drive = shear.PadBody(self.protocol, mass, load, pad.damping, sh.gap == "free")
+            self.walls.drive = shear.PadBody(self.protocol, mass, load, pad.damping, sh.gap == "free",
+                                             mass_z=pad.mass_z)
         elif sh.mode != "none":
             self.walls.drive = shear.PadDrive(self.protocol)
         if self.walls.drive is not None:
@@ -216,7 +217,8 @@ class Simulation:
                 "z_bottom": g["z_bottom"], "z_top": g["z_top"], "wall_thickness": g["t"],
                 "u_end": self.protocol.u_end, "gap": sc.shear.gap,
                 "load": self.walls.pad_body.load if self.walls.pad_body else 0.0,
-                "pad_mass": self.walls.pad_body.mass if self.walls.pad_body else None}
+                "pad_mass": self.walls.pad_body.mass if self.walls.pad_body else None,
+                "pad_mass_z": self.walls.pad_body.mass_z if self.walls.pad_body else None}
 
     def layout(self):
         """{solid name: (start, stop)}: where each solid's particles are (stored in the output)."""

@@ -276,3 +276,23 @@ def test_the_alignment_command_refuses_a_scene_that_is_not_released(tmp_path, ca
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "alignment needs a released bridge" in err[0] and "'steps'" in err[0]
 
+
+
+def test_a_heavy_pad_can_keep_a_light_pads_z_inertia():
+    """pad.mass_z: the pad's inertia along z alone.  During the hold only z is free, so a
+    pad of mass 10^6 with mass_z = 5,000 follows a 5,000 pad's gap bit for bit, where
+    one of 10^6 on both axes barely moves; a held gap refuses the key."""
+    over = ["run.steps=600", "shear.gap='free'"]
+
+    def gap(*extra):
+        sim = Simulation(scenes.parse(RELEASED, overrides=over + list(extra)))
+        sim.advance(150)                      # held along x (released at step 200)
+        return sim.walls.drive.x[2], " ".join(sim.effects())
+
+    light, _ = gap("pad.mass=5000.0")
+    heavy_light_z, said = gap("pad.mass=1000000.0", "pad.mass_z=5000.0")
+    heavy, _ = gap("pad.mass=1000000.0")
+    assert heavy_light_z == light and "mass 5000 along z" in said
+    assert abs(heavy) < 0.05 * abs(light)
+    with pytest.raises(scenes.SceneError, match="pad.mass_z: only with shear.gap = 'free'"):
+        scenes.parse(RELEASED, overrides=["run.steps=600", "pad.mass_z=5000.0"])
