@@ -160,3 +160,40 @@ def test_a_table_of_fewer_than_two_points_is_refused_in_one_line(tmp_path, monke
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and why in err and "internal error" not in err, err
     assert not out.exists()
+
+
+def test_a_base_table_keeps_its_points_except_where_new_runs_measure(tmp_path, monkeypatch, capsys):
+    """--base: the shipped smooth table corrected at two A_sw values: the new runs' points
+    replace its point at -60 and add one at -59.5, every other point is kept as it was,
+    and the table records what it was based on.  The runs are faked (the command's
+    bookkeeping, not its physics)."""
+    from dpdbridge.commands import calibrate
+
+    angles = {-60.0: 31.0, -59.5: 35.0}
+
+    def analyze(path, discard=0):
+        a = float(path.name.split("_")[2])
+        return {"A_sw": a, "film": False, "contact_angle": angles[a], "contact_angle_err": 0.5, "converged": True,
+                "block_angles": [angles[a]]}
+
+    monkeypatch.setattr(calibrate, "run_jobs", lambda jobs, *args, **kwargs: {})
+    monkeypatch.setattr(calibrate, "_analysis", analyze)
+    monkeypatch.setattr(calibrate, "cost", lambda p: {"cpu_s": 1.0})
+    monkeypatch.setattr(calibrate, "steps_done", lambda p: 100000)
+    out = tmp_path / "t.toml"
+    argv = ["calibrate", "--out", str(out), "--A-sw", "-60.0", "-59.5", "--base", "smooth", "--quiet"]
+    assert cli.main(argv) == 0
+    new, old = calibration.load(str(out)), calibration.load("smooth")
+    raw = tomllib.loads(out.read_text())["points"]
+    assert raw["base_table"] == "smooth.toml" and raw["base_points_kept"] == old.A_sw.size - 1
+    for a, th in zip(old.A_sw, old.theta):
+        if a != -60.0:
+            assert new.theta[list(new.A_sw).index(a)] == pytest.approx(th, abs=0.006)
+    assert new.theta[list(new.A_sw).index(-60.0)] == pytest.approx(31.0)
+    assert new.theta[list(new.A_sw).index(-59.5)] == pytest.approx(35.0)
+    assert new.A_sw.size == old.A_sw.size + 1
+    assert (new.surface_tension, new.surface_tension_err) == (old.surface_tension, old.surface_tension_err)
+    argv = ["calibrate", "--out", str(tmp_path / "u.toml"), "--A-sw", "-60.0", "--base", "particles", "--quiet"]
+    assert cli.main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--base" in err and "walls" in err, err

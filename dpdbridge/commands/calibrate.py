@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from dpdbridge.analysis import slit
-from dpdbridge.analysis.calibration import droplet_point, fit_table, plot, young_point
+from dpdbridge.analysis.calibration import COLUMNS, droplet_point, fit_table, plot, young_point
 
 from .. import INPUTS, api, calibration, output, scene as scenes
 from ..errors import SceneError
@@ -94,6 +94,34 @@ def _included(paths, scene):
     return out
 
 
+def _base_points(name, scene, measured):
+    """The points of table `name` (same liquid and walls as `scene`) at A_sw values other
+    than `measured` (within 1e-6), as droplet_point/young_point dicts; and the table."""
+    path = calibration.find(name)
+    table = calibration.load(name)
+    for k in calibration.LIQUID_KEYS:
+        if table.liquid.get(k) != scene.fluid[k]:
+            raise CommandError(f"--base {path}: made with fluid.{k} = {table.liquid.get(k)!r}, the runs have "
+                               f"{scene.fluid[k]!r}")
+    if table.walls.get("model") != scene.walls.model or (
+            scene.walls.model == "smooth" and table.walls.get("density") != scene.walls.density):
+        raise CommandError(f"--base {path}: made on walls {table.walls}, the runs' are model "
+                           f"{scene.walls.model!r}, density {scene.walls.density!r}")
+    whole = scenes.read_toml(path, CommandError, f"--base: no table {path}")
+    raw = whole["points"]
+    n = len(raw["A_sw"])
+    nan = float("nan")
+    out = []
+    for i in range(n):
+        a = float(raw["A_sw"][i])
+        if any(abs(a - m) < 1e-6 for m in measured):
+            continue
+        p = {c: (raw[c][i] if c in raw else (nan if c != "method" else "droplet")) for c in COLUMNS}
+        p = {c: (v if c == "method" else float(v)) for c, v in p.items()}
+        out.append(p)
+    return out, table, path, whole.get("surface_tension", {}).get("source", "not given")
+
+
 def _analysis(path, discard):
     """The JSON dict of a droplet or slit run's analysis (dpdbridge.load)."""
     return api.load(path, discard=discard).to_dict()
@@ -163,6 +191,14 @@ def main(args):
                 overlap[k].append(v)
         else:
             points.append(young_point(a, th, err))
+    base = None
+    if args.base:
+        measured = [p["A_sw"] for p in points if p is not None]
+        kept, base_table, base_path, st_source = _base_points(args.base, scene, measured)
+        base = {"path": base_path, "kept": len(kept), "table": base_table, "source": st_source}
+        log(f"--base {base_path}: kept {len(kept)} of its {base_table.A_sw.size} points, replaced "
+            f"{base_table.A_sw.size - len(kept)} by this invocation's")
+        points += kept
     try:
         cols, pooled = fit_table(points)
     except ValueError as e:     # too few usable points: the user's to fix, not an internal error
@@ -179,7 +215,12 @@ def main(args):
     walls = {"model": scene.walls.model}
     if walls["model"] == "smooth":
         walls["density"] = scene.walls.density
-    st = (gamma, gamma_err, args.surface_tension_source) if args.surface_tension else (np.nan, np.nan, "not given")
+    if args.surface_tension:
+        st = (gamma, gamma_err, args.surface_tension_source)
+    elif base is not None:          # the base table's, unless given anew
+        st = (base["table"].surface_tension, base["table"].surface_tension_err, base["source"])
+    else:
+        st = (np.nan, np.nan, "not given")
     # the command line cli.main parsed (not sys.argv: a caller of cli.main([...]) has its own, and
     # options before the subcommand would shift it)
     command = "dpdbridge " + " ".join(shlex.quote(a) for a in getattr(args, "argv", sys.argv[1:]))
@@ -189,6 +230,10 @@ def main(args):
              "runs_per_point": [int(n) for n in pooled]}
     if all(c["cpu_s"] > 0 for c in spent):
         extra["cpu_seconds_all_runs"] = round(sum(c["cpu_s"] for c in spent), 1)
+    if base is not None:
+        extra["base_table"] = base["path"].name
+        extra["base_points_kept"] = base["kept"]
+        extra["base_command"] = base["table"].command.replace('"', "'")
     if overlap["A_sw"]:
         extra.update({f"young_check_{k}": v for k, v in overlap.items()})
     if unconverged:

@@ -122,6 +122,10 @@ def _workflow_parsers(sub):
     c.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scene key in every run")
     c.add_argument("--include", nargs="+", metavar="RUN.h5",
                    help="finished droplet runs of the same liquid and walls to add to the table")
+    c.add_argument("--base", metavar="TABLE.toml",
+                   help="a table of the same liquid and walls whose points are kept, except at the A_sw values "
+                        "this invocation measures (its runs and --include): a table corrected where new runs "
+                        "were made")
     c.add_argument("--surface-tension", type=float, nargs=2, metavar=("VALUE", "ERR"),
                    help="the liquid's measured surface tension, stored with the table (the Young route needs it)")
     c.add_argument("--surface-tension-source", default="given on the command line")
