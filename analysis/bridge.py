@@ -829,6 +829,13 @@ class BridgeAnalysis:
         self.capillary = CapillaryReference(self.setup, self.model, filled=not unfilled, rows=self.stages,
                                             edge_radius=self.edge_radius)
         self.hysteresis = Hysteresis(back, self.model) if back else None
+        self.square = None
+        if self.setup.pad == "square":
+            from . import square
+            try:
+                self.square = square.summary(square.maps(self.path))
+            except ValueError as e:
+                self.notes.append(f"no wetted areas or contact-line curves of the square pads: {e}")
         return self
 
     def summary(self):
@@ -889,6 +896,7 @@ class BridgeAnalysis:
             "chi2_by_regime": m.chi2,
             "capillary": self.capillary.summary(),
             "return": None if self.hysteresis is None else self.hysteresis.summary(),
+            "square": self.square,
             "notes": self.notes,
         }
 

@@ -503,7 +503,9 @@ def plot(path_or_result, outdir, snapshot_u=None):
     in the snapshot figure (default: 0 and the last u); each shows the frames of the
     u-step nearest it (`_frame_sets`).  Returns the written
     PNG paths: ``<run>_force.png``, ``<run>_contact_lines.png`` and, when the run holds
-    frames, ``<run>_snapshot.png`` and ``<run>_density.png`` (x-z density maps).
+    frames, ``<run>_snapshot.png`` and ``<run>_density.png`` (x-z density maps), and for
+    square pads ``<run>_top_view.png`` (both pads' wetted areas and contact lines from
+    above, `dpdbridge.analysis.square`).
     """
     if hasattr(path_or_result, "to_dict"):
         r = path_or_result.to_dict()
@@ -530,6 +532,14 @@ def plot(path_or_result, outdir, snapshot_u=None):
         mid = r.get("u2_model") if r.get("u2_model") is not None and r["u2_model"] < u_last else 0.5 * u_last
         p = outdir / f"{stem}_density.png"
         if density_map_figure(r, p, sorted({float(u) for u in snapshot_u} | {float(mid)})):
+            written.append(p)
+        if r.get("square"):
+            from . import square
+            rows = square.maps(r["file"])
+            us = sorted({0.0, float(r["u"][-1])} | ({float(r["u1_model"])} if r.get("u1_model") is not None
+                                                     and r["u1_model"] < r["u"][-1] else set()))
+            p = outdir / f"{stem}_top_view.png"
+            square.top_view(rows, p, us, title=f"{stem}: the pads' wetted areas from above (contact layer)")
             written.append(p)
     except output.OutputError as e:
         raise ValueError(str(e)) from None

@@ -350,7 +350,9 @@ class BridgeResult(_Result, _Lines):
     ({regime: Chi2} of F against the model).
 
     ``capillary``: the strip's capillary statics (CapillaryStatics; None for square
-    pads); ``return_branch``: a return sweep's u-steps (ReturnBranch or None); ``notes``:
+    pads); ``return_branch``: a return sweep's u-steps (ReturnBranch or None); ``square``:
+    square pads' wetted areas and contact lines x(y) per u-step from the frames
+    (`dpdbridge.analysis.square.summary`; None for strips or a run without frames); ``notes``:
     what the analysis noticed; ``scene``: the run's resolved scene (None if its file
     holds none that parses).
     """
@@ -407,6 +409,7 @@ class BridgeResult(_Result, _Lines):
     chi2_by_regime: dict
     capillary: CapillaryStatics | None
     return_branch: ReturnBranch | None
+    square: dict | None
     notes: tuple
 
     @classmethod
@@ -436,7 +439,7 @@ class BridgeResult(_Result, _Lines):
             R3_plateau_n=int(d["R3_plateau_n"]), R3_plateau_n_beyond_u_max=int(d["R3_plateau_n_beyond_u_max"]),
             chi2_by_regime={k: Chi2.of(v) for k, v in d["chi2_by_regime"].items()},
             capillary=CapillaryStatics.of(d["capillary"]), return_branch=ReturnBranch.of(d["return"]),
-            notes=tuple(d["notes"]), scene=scene)
+            square=copy.deepcopy(d.get("square")), notes=tuple(d["notes"]), scene=scene)
 
     def summary(self) -> str:
         """The table that ``dpdbridge analyze`` prints."""

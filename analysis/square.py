@@ -1,0 +1,191 @@
+"""A square-pad bridge's wetted areas and its contact lines as curves, from the run's frames.
+
+A strip's contact line is a straight line across its width, one x per line; a square
+pad's is a curve.  For each u-step, the frames inside its sampling window give the fluid
+density in the layer next to each pad's face (the run's ``shear.contact_layer``) binned
+over x (from the bottom pad's centre, ``output.profile_bin`` wide) and y (across the
+pads, `bin_y` wide), averaged over the frames.  Each row of y is read as a strip's
+profile is (`dpdbridge.contact.pad_lines`, the contact level of the run): the four
+lines' x at that y and the pad's wet length there.  From the rows:
+
+- the wetted area of each pad (the sum of its rows' wet lengths times `bin_y`), against
+  the pad's L^2;
+- the contact lines x(y) (bottom rear, bottom front, top rear, top front);
+- how the receding lines "unzip": the receded depth (how far a receding line lies
+  inside its pad's edge) in the rows next to the lateral sides (within `corner` of
+  them) against the central rows (within L/4 of the centre).  A line that leaves its
+  edge from the corners first has a larger depth at the sides.
+
+At u > 0 the receding lines are the bottom pad's rear (x = -L/2) and the top pad's front
+(x = u + L/2).  A frame's gap is the run's gap at the frame's step.
+
+    from dpdbridge.analysis import square
+    rows = square.maps("run.h5")                 # per u-step: maps, lines, areas
+    square.top_view(rows, "top_view.png")        # both pads' wetted areas at chosen u
+"""
+
+import json
+
+import numpy as np
+
+from dpdbridge import output, scene as scenes
+from dpdbridge.contact import pad_lines
+
+LINES = ("bottom_rear", "bottom_front", "top_rear", "top_front")
+
+
+def maps(path, bin_y=2.0, corner=4.0, margin=3.0, min_frames=1):
+    """Per u-step with at least `min_frames` frames in its sampling window: {stage, u,
+    gap, n_frames, x_edges, y_edges (y from the pads' centre; the maps reach `margin`
+    beyond the pads' lateral sides), bottom, top (density maps [nx, ny + 2 margin rows]),
+    y_rows (the y of the pads' ny rows), lines {name: [ny] x}, wet [2, ny], wet_area [2] (bottom, top),
+    wet_fraction [2] (of L^2), receded_sides, receded_centre [2] (bottom rear, top
+    front: r_c inside the pad's edge)}.  A ValueError for a run whose pads are not
+    square or that has no frames."""
+    with output.open_run(path) as h5:
+        b = json.loads(h5["parameters"].attrs["bridge"])
+        if b["pad"] != "square":
+            raise ValueError(f"{path}: the pads are {b['pad']!r}, not square (a strip's lines are its "
+                             "contact_lines observable)")
+        sc = scenes.of_run(h5, path)
+        if "particles" not in h5 or "all" not in h5["particles"]:
+            raise ValueError(f"{path}: no frames (output.frames_every) to read the pads' wetted areas from")
+        n_fluid = int(h5["parameters"].attrs.get("n_fluid", 0)) or None
+        pos = h5["particles/all/position"]
+        nf = min(pos["step"].shape[0], pos["value"].shape[0])
+        fsteps = pos["step"][:nf]
+        s_stage, stage = output.read_observable(h5, "stage")
+        _, gap = output.read_observable(h5, "gap")
+        _, u = output.read_observable(h5, "u")
+        box = h5["particles/all/box/edges/value"][0]
+        k = np.minimum(np.searchsorted(s_stage, fsteps), s_stage.size - 1)
+        sampled = s_stage[k] == fsteps
+        frames = {}
+        for f in np.flatnonzero(sampled):
+            frames.setdefault(int(stage[k[f]]), []).append((int(f), float(gap[k[f]])))
+        u_of = {int(st): float(np.mean(u[stage == st])) for st in np.unique(stage)}
+        level, L = float(b["contact_level"]), float(b["L"])
+        xc0, z0 = float(b["x_centre"]), float(b["z_bottom"])
+        layer = float(sc.shear.contact_layer)
+        bx = float(sc.output.profile_bin)
+        nx = int(round(box[0] / bx))
+        xe = np.arange(nx + 1) * box[0] / nx - 0.5 * box[0]
+        yc0 = 0.5 * box[1]
+        ny = max(1, int(round(L / bin_y)))
+        dy = L / ny
+        # the pads' rows, and `margin` beyond either lateral side (where the liquid bulges)
+        m = int(np.ceil(margin / dy))
+        ye = -0.5 * L + dy * np.arange(-m, ny + m + 1)
+        pads = slice(m, m + ny)
+        area_bin = (xe[1] - xe[0]) * (ye[1] - ye[0]) * layer
+        out = []
+        for st in sorted(frames):
+            fs = frames[st]
+            if len(fs) < min_frames:
+                continue
+            uu = u_of.get(st, float("nan"))
+            counts = {"bottom": np.zeros((nx, ny + 2 * m)), "top": np.zeros((nx, ny + 2 * m))}
+            for f, gf in fs:
+                p = pos["value"][f][:n_fluid]
+                x = np.mod(p[:, 0] - xc0 + 0.5 * box[0], box[0]) - 0.5 * box[0]
+                y = p[:, 1] - yc0
+                z = p[:, 2] - z0
+                for pad, (lo, hi) in (("bottom", (0.0, layer)), ("top", (gf - layer, gf))):
+                    sel = (z >= lo) & (z < hi)
+                    counts[pad] += np.histogram2d(x[sel], y[sel], bins=[xe, ye])[0]
+            rho = {pad: c / (len(fs) * area_bin) for pad, c in counts.items()}
+            lines = np.empty((4, ny))
+            wet = np.empty((2, ny))
+            for j in range(ny):
+                lines[:, j], wet[:, j] = pad_lines(rho["bottom"][:, m + j], rho["top"][:, m + j], xe, level, L, uu,
+                                                   b["confinement"])
+            area = wet.sum(axis=1) * dy
+            yc = 0.5 * (ye[:-1] + ye[1:])[pads]
+            sides = np.abs(yc) >= 0.5 * L - corner
+            centre = np.abs(yc) <= 0.25 * L
+            # receded depth of the lines that recede at u > 0: the bottom rear, the top front
+            depth = np.stack([lines[0] - (-0.5 * L), (uu + 0.5 * L) - lines[3]])
+            depth = np.clip(depth, 0.0, None)
+            out.append({"stage": st, "u": uu, "gap": float(np.mean([g for _, g in fs])), "n_frames": len(fs),
+                        "x_edges": xe, "y_edges": ye, "y_rows": yc, "bottom": rho["bottom"], "top": rho["top"],
+                        "level": level, "L": L,
+                        "lines": {name: lines[i] for i, name in enumerate(LINES)}, "wet": wet,
+                        "wet_area": area, "wet_fraction": area / L ** 2,
+                        "receded_sides": np.nanmean(depth[:, sides], axis=1) if sides.any() else np.full(2, np.nan),
+                        "receded_centre": np.nanmean(depth[:, centre], axis=1)})
+    return out
+
+
+def summary(rows):
+    """JSON-ready per-u columns of `maps`' rows: u, gap, wet_area / wet_fraction of each
+    pad, the receding lines' depth at the sides and the centre, and the lines x(y) with
+    their y."""
+    if not rows:
+        return None
+    yc = rows[0]["y_rows"]
+
+    def col(key, i):
+        return [float(r[key][i]) for r in rows]
+
+    return {"u": [r["u"] for r in rows], "gap": [r["gap"] for r in rows], "n_frames": [r["n_frames"] for r in rows],
+            "wet_area_bottom": col("wet_area", 0), "wet_area_top": col("wet_area", 1),
+            "wet_fraction_bottom": col("wet_fraction", 0), "wet_fraction_top": col("wet_fraction", 1),
+            "receded_sides_bottom_rear": col("receded_sides", 0), "receded_sides_top_front": col("receded_sides", 1),
+            "receded_centre_bottom_rear": col("receded_centre", 0),
+            "receded_centre_top_front": col("receded_centre", 1),
+            "y": yc.tolist(),
+            "lines": {name: [[float(v) for v in r["lines"][name]] for r in rows] for name in LINES}}
+
+
+def pick(rows, us):
+    """The rows nearest each of the offsets `us` (default: the first, the middle and the
+    last u-step)."""
+    if not rows:
+        return []
+    if us is None:
+        return [rows[0], rows[len(rows) // 2], rows[-1]] if len(rows) >= 3 else list(rows)
+    have = np.array([r["u"] for r in rows])
+    return [rows[int(np.argmin(np.abs(have - x)))] for x in us]
+
+
+def top_view(rows, path, us=None, title=None):
+    """Both pads' wetted areas seen from above at chosen u (`pick`): the contact layer's
+    density over x and y of each pad (bottom: upper row; top: lower row), the pads'
+    outlines and the contact lines read from each row of y.  Writes `path` (PNG)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    chosen = pick(rows, us)
+    n = len(chosen)
+    fig, axes = plt.subplots(2, n, figsize=(3.6 * n + 1.2, 6.6), squeeze=False, sharex="col", sharey=True)
+    vmax = max(float(np.nanmax(r[p])) for r in chosen for p in ("bottom", "top"))
+    im = None
+    for j, r in enumerate(chosen):
+        L, uu = r["L"], r["u"]
+        xe, ye = r["x_edges"], r["y_edges"]
+        yc = r["y_rows"]
+        for i, (pad, c, lines) in enumerate((("bottom", 0.0, ("bottom_rear", "bottom_front")),
+                                              ("top", uu, ("top_rear", "top_front")))):
+            ax = axes[i, j]
+            im = ax.pcolormesh(xe, ye, r[pad].T, cmap="Blues", vmin=0.0, vmax=vmax, shading="flat")
+            ax.plot([c - L / 2, c + L / 2, c + L / 2, c - L / 2, c - L / 2], [-L / 2, -L / 2, L / 2, L / 2, -L / 2],
+                    color="0.3", lw=1.0, ls="--", label="pad's edges")
+            for name, colour in zip(lines, ("C3", "C1")):
+                ax.plot(r["lines"][name], yc, "o-", ms=2.5, lw=1.2, color=colour,
+                        label=("rear" if "rear" in name else "front") + " contact line")
+            ax.set_xlim(-0.5 * L - 3.0, 0.5 * L + uu + 3.0)
+            ax.set_aspect("equal")
+            wf = r["wet_fraction"][i]
+            ax.set_title(f"{pad} pad, u = {uu:.2f}: wet {100 * wf:.1f} % of L²", fontsize=9)
+            if j == 0:
+                ax.set_ylabel("y (r_c, from the pads' centre)")
+            if i == 1:
+                ax.set_xlabel("x (r_c, from the bottom pad's centre)")
+    axes[0, 0].legend(loc="lower left", fontsize=7, framealpha=0.85)
+    cb = fig.colorbar(im, ax=axes, shrink=0.8, pad=0.02)
+    cb.set_label(f"density in the contact layer (level {chosen[0]['level']:.2f})")
+    fig.suptitle(title or "The pads' wetted areas from above", fontsize=10)
+    fig.savefig(path, dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    return path
