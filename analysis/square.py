@@ -11,6 +11,8 @@ lines' x at that y and the pad's wet length there.  From the rows:
 - the wetted area of each pad (the sum of its rows' wet lengths times `bin_y`), against
   the pad's L^2;
 - the contact lines x(y) (bottom rear, bottom front, top rear, top front);
+- the lateral sides' shape: where the pads overlap along x, the liquid's dividing
+  surface y(z) on either side, and how far it bulges beyond the pads' edges at mid-gap;
 - how the receding lines "unzip": the receded depth (how far a receding line lies
   inside its pad's edge) in the rows next to the lateral sides (within `corner` of
   them) against the central rows (within L/4 of the centre).  A line that leaves its
@@ -34,14 +36,16 @@ from dpdbridge.contact import pad_lines
 LINES = ("bottom_rear", "bottom_front", "top_rear", "top_front")
 
 
-def maps(path, bin_y=2.0, corner=4.0, margin=3.0, min_frames=1):
+def maps(path, bin_y=2.0, corner=4.0, margin=3.0, min_frames=1, bin_z=0.5, bin_side=0.25, side_reach=4.0,
+         skip=0.75):
     """Per u-step with at least `min_frames` frames in its sampling window: {stage, u,
     gap, n_frames, x_edges, y_edges (y from the pads' centre; the maps reach `margin`
     beyond the pads' lateral sides), bottom, top (density maps [nx, ny + 2 margin rows]),
     y_rows (the y of the pads' ny rows), lines {name: [ny] x}, wet [2, ny], wet_area [2] (bottom, top),
     wet_fraction [2] (of L^2), receded_sides, receded_centre [2] (bottom rear, top
-    front: r_c inside the pad's edge)}.  A ValueError for a run whose pads are not
-    square or that has no frames."""
+    front: r_c inside the pad's edge), lateral (`_lateral`: the lateral sides' y(z) where
+    the pads overlap along x, and their bulge beyond the pads' edges at mid-gap)}.  A
+    ValueError for a run whose pads are not square or that has no frames."""
     with output.open_run(path) as h5:
         b = json.loads(h5["parameters"].attrs["bridge"])
         if b["pad"] != "square":
@@ -85,6 +89,12 @@ def maps(path, bin_y=2.0, corner=4.0, margin=3.0, min_frames=1):
                 continue
             uu = u_of.get(st, float("nan"))
             counts = {"bottom": np.zeros((nx, ny + 2 * m)), "top": np.zeros((nx, ny + 2 * m))}
+            g = float(np.mean([x[1] for x in fs]))
+            # the lateral sides: the liquid over y and z where the pads overlap along x
+            x_lo, x_hi = uu - 0.5 * L, 0.5 * L
+            ze = np.linspace(0.0, g, max(2, int(round(g / bin_z))) + 1)
+            yse = np.arange(-0.5 * L - side_reach, 0.5 * L + side_reach + 1e-9, bin_side)
+            side = np.zeros((yse.size - 1, ze.size - 1))
             for f, gf in fs:
                 p = pos["value"][f][:n_fluid]
                 x = np.mod(p[:, 0] - xc0 + 0.5 * box[0], box[0]) - 0.5 * box[0]
@@ -93,7 +103,11 @@ def maps(path, bin_y=2.0, corner=4.0, margin=3.0, min_frames=1):
                 for pad, (lo, hi) in (("bottom", (0.0, layer)), ("top", (gf - layer, gf))):
                     sel = (z >= lo) & (z < hi)
                     counts[pad] += np.histogram2d(x[sel], y[sel], bins=[xe, ye])[0]
+                if x_hi > x_lo:
+                    sel = (x >= x_lo) & (x < x_hi)
+                    side += np.histogram2d(y[sel], z[sel] * (g / gf), bins=[yse, ze])[0]
             rho = {pad: c / (len(fs) * area_bin) for pad, c in counts.items()}
+            lateral = _lateral(side, yse, ze, len(fs) * max(x_hi - x_lo, 0.0), level, L, skip)
             lines = np.empty((4, ny))
             wet = np.empty((2, ny))
             for j in range(ny):
@@ -112,8 +126,28 @@ def maps(path, bin_y=2.0, corner=4.0, margin=3.0, min_frames=1):
                         "lines": {name: lines[i] for i, name in enumerate(LINES)}, "wet": wet,
                         "wet_area": area, "wet_fraction": area / L ** 2,
                         "receded_sides": np.nanmean(depth[:, sides], axis=1) if sides.any() else np.full(2, np.nan),
-                        "receded_centre": np.nanmean(depth[:, centre], axis=1)})
+                        "receded_centre": np.nanmean(depth[:, centre], axis=1), "lateral": lateral})
     return out
+
+
+def _lateral(counts, ye, ze, volume_x, level, L, skip):
+    """The lateral sides' shape: for each row of z at least `skip` from either face, the
+    y of the liquid's dividing surface on either side (`menisci._interface`, read from
+    the vapour inwards), and the sides' bulge beyond the pads' edges (y = -+L/2) at the
+    mid-gap row.  counts: [ny, nz] over `volume_x` (the frames times the overlap's length
+    along x).  None where the pads do not overlap."""
+    if volume_x <= 0:
+        return None
+    from .menisci import _interface
+    rho = counts / (volume_x * np.diff(ye)[0] * np.diff(ze)[0])
+    yc, zc = 0.5 * (ye[:-1] + ye[1:]), 0.5 * (ze[:-1] + ze[1:])
+    keep = np.flatnonzero((zc >= skip) & (zc <= ze[-1] - skip))
+    left = np.array([_interface(rho[:, j], yc, level, True) for j in keep])
+    right = np.array([_interface(rho[:, j], yc, level, False) for j in keep])
+    mid = int(np.argmin(np.abs(zc[keep] - 0.5 * ze[-1]))) if keep.size else None
+    bulge = (float("nan") if mid is None else
+             float(np.nanmean([-0.5 * L - left[mid], right[mid] - 0.5 * L])))
+    return {"z": zc[keep], "left": left, "right": right, "bulge_mid": bulge}
 
 
 def summary(rows):
@@ -133,6 +167,7 @@ def summary(rows):
             "receded_sides_bottom_rear": col("receded_sides", 0), "receded_sides_top_front": col("receded_sides", 1),
             "receded_centre_bottom_rear": col("receded_centre", 0),
             "receded_centre_top_front": col("receded_centre", 1),
+            "lateral_bulge_mid": [None if r["lateral"] is None else r["lateral"]["bulge_mid"] for r in rows],
             "y": yc.tolist(),
             "lines": {name: [[float(v) for v in r["lines"][name]] for r in rows] for name in LINES}}
 

@@ -47,6 +47,10 @@ def test_the_wetted_areas_and_lines_of_each_u_step(run):
                                r["x_edges"], r["level"], 8.0, r["u"], "topographic")
         assert wet == pytest.approx(wl, abs=1.0)
         assert r["x_edges"] == pytest.approx(edges)
+        # the lateral sides lie near the pads' edges (y = -+4), within 1.5 r_c
+        lat = r["lateral"]
+        assert np.all(np.abs(lat["left"] + 4.0) < 1.5) and np.all(np.abs(lat["right"] - 4.0) < 1.5)
+        assert abs(lat["bulge_mid"]) < 1.5
         for name in square.LINES:
             assert r["lines"][name].shape == (4,)
     s = square.summary(rows)
