@@ -164,12 +164,13 @@ def test_a_table_of_fewer_than_two_points_is_refused_in_one_line(tmp_path, monke
 
 def test_a_base_table_keeps_its_points_except_where_new_runs_measure(tmp_path, monkeypatch, capsys):
     """--base: the shipped smooth table corrected at two A_sw values: the new runs' points
-    replace its point at -60 and add one at -59.5, every other point is kept as it was,
+    replace its point at -60 and add one at -59.25 (between two of its points), every other
+    point is kept as it was,
     and the table records what it was based on.  The runs are faked (the command's
     bookkeeping, not its physics)."""
     from dpdbridge.commands import calibrate
 
-    angles = {-60.0: 31.0, -59.5: 35.0}
+    angles = {-60.0: 31.0, -59.25: 36.0}
 
     def analyze(path, discard=0):
         a = float(path.name.split("_")[2])
@@ -181,7 +182,7 @@ def test_a_base_table_keeps_its_points_except_where_new_runs_measure(tmp_path, m
     monkeypatch.setattr(calibrate, "cost", lambda p: {"cpu_s": 1.0})
     monkeypatch.setattr(calibrate, "steps_done", lambda p: 100000)
     out = tmp_path / "t.toml"
-    argv = ["calibrate", "--out", str(out), "--A-sw", "-60.0", "-59.5", "--base", "smooth", "--quiet"]
+    argv = ["calibrate", "--out", str(out), "--A-sw", "-60.0", "-59.25", "--base", "smooth", "--quiet"]
     assert cli.main(argv) == 0
     new, old = calibration.load(str(out)), calibration.load("smooth")
     raw = tomllib.loads(out.read_text())["points"]
@@ -190,7 +191,7 @@ def test_a_base_table_keeps_its_points_except_where_new_runs_measure(tmp_path, m
         if a != -60.0:
             assert new.theta[list(new.A_sw).index(a)] == pytest.approx(th, abs=0.006)
     assert new.theta[list(new.A_sw).index(-60.0)] == pytest.approx(31.0)
-    assert new.theta[list(new.A_sw).index(-59.5)] == pytest.approx(35.0)
+    assert new.theta[list(new.A_sw).index(-59.25)] == pytest.approx(36.0)
     assert new.A_sw.size == old.A_sw.size + 1
     assert (new.surface_tension, new.surface_tension_err) == (old.surface_tension, old.surface_tension_err)
     argv = ["calibrate", "--out", str(tmp_path / "u.toml"), "--A-sw", "-60.0", "--base", "particles", "--quiet"]

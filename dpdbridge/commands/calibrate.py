@@ -241,7 +241,10 @@ def main(args):
         extra["unconverged_theta_last_block"] = [t for _, t in unconverged]
     out.write_text(calibration.dumps(cols, liquid, walls, st, command.replace('"', "'"), extra))
     png = out.with_suffix(".png")
-    plot(cols, png, f"{out.name}: {walls['model']} walls, {extra['runs']} runs", unconverged,
+    title = f"{out.name}: {walls['model']} walls, {extra['runs']} runs"
+    if base is not None:
+        title += f" and {base['kept']} points of {base['path'].name}"
+    plot(cols, png, title, unconverged,
          list(zip(overlap["A_sw"], overlap["theta_young"], overlap["theta_young_err"])))
     th = np.array(cols["theta"])
     log(f"wrote {out} and {png} ({th.size} points, theta {th.min():.1f}..{th.max():.1f} deg; this invocation "
