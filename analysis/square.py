@@ -193,7 +193,9 @@ def top_view(rows, path, us=None, title=None):
 
     chosen = pick(rows, us)
     n = len(chosen)
-    fig, axes = plt.subplots(2, n, figsize=(3.6 * n + 1.2, 6.6), squeeze=False, sharex="col", sharey=True)
+    fig, axes = plt.subplots(2, n, figsize=(3.6 * n + 1.2, 6.6), squeeze=False, sharex=True, sharey=True)
+    # one x range for every panel (the largest u's), so that the panels share one scale
+    u_far = max(float(r["u"]) for r in chosen)
     vmax = max(float(np.nanmax(r[p])) for r in chosen for p in ("bottom", "top"))
     im = None
     for j, r in enumerate(chosen):
@@ -209,7 +211,7 @@ def top_view(rows, path, us=None, title=None):
             for name, colour in zip(lines, ("C3", "C1")):
                 ax.plot(r["lines"][name], yc, "o-", ms=2.5, lw=1.2, color=colour,
                         label=("rear" if "rear" in name else "front") + " contact line")
-            ax.set_xlim(-0.5 * L - 3.0, 0.5 * L + uu + 3.0)
+            ax.set_xlim(-0.5 * L - 3.0, 0.5 * L + u_far + 3.0)
             ax.set_aspect("equal")
             wf = r["wet_fraction"][i]
             ax.set_title(f"{pad} pad, u = {uu:.2f}: wet {100 * wf:.1f} % of L²", fontsize=9)
