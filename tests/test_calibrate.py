@@ -164,16 +164,23 @@ def test_a_table_of_fewer_than_two_points_is_refused_in_one_line(tmp_path, monke
 
 def test_a_base_table_keeps_its_points_except_where_new_runs_measure(tmp_path, monkeypatch, capsys):
     """--base: the shipped smooth table corrected at two A_sw values: the new runs' points
-    replace its point at -60 and add one at -59.25 (between two of its points), every other
-    point is kept as it was,
-    and the table records what it was based on.  The runs are faked (the command's
-    bookkeeping, not its physics)."""
+    replace one of its points and add one between two others, every other point is kept
+    as it was, and the table records what it was based on.  The new angles lie between
+    their neighbours', so that the table stays monotone whatever the shipped points are.
+    The runs are faked (the command's bookkeeping, not its physics)."""
     from dpdbridge.commands import calibrate
 
-    angles = {-60.0: 31.0, -59.25: 36.0}
+    old = calibration.load("smooth")
+    A, th = [float(x) for x in old.A_sw], [float(x) for x in old.theta]
+    k = len(A) // 2                      # a point well inside the table, between two others
+    a_replaced = A[k]
+    a_added = round(0.5 * (A[k + 1] + A[k + 2]), 3)
+    angles = {a_replaced: 0.5 * (th[k - 1] + th[k]) if th[k] - th[k - 1] > th[k + 1] - th[k] else
+              0.5 * (th[k] + th[k + 1]),
+              a_added: 0.5 * (th[k + 1] + th[k + 2])}
 
     def analyze(path, discard=0):
-        a = float(path.name.split("_")[2])
+        a = min(angles, key=lambda x: abs(x - float(path.name.split("_")[2])))   # names carry 2 decimals
         return {"A_sw": a, "film": False, "contact_angle": angles[a], "contact_angle_err": 0.5, "converged": True,
                 "block_angles": [angles[a]]}
 
@@ -182,16 +189,17 @@ def test_a_base_table_keeps_its_points_except_where_new_runs_measure(tmp_path, m
     monkeypatch.setattr(calibrate, "cost", lambda p: {"cpu_s": 1.0})
     monkeypatch.setattr(calibrate, "steps_done", lambda p: 100000)
     out = tmp_path / "t.toml"
-    argv = ["calibrate", "--out", str(out), "--A-sw", "-60.0", "-59.25", "--base", "smooth", "--quiet"]
+    argv = ["calibrate", "--out", str(out), "--A-sw", repr(a_replaced), repr(a_added), "--base", "smooth", "--quiet"]
     assert cli.main(argv) == 0
-    new, old = calibration.load(str(out)), calibration.load("smooth")
+    new = calibration.load(str(out))
     raw = tomllib.loads(out.read_text())["points"]
     assert raw["base_table"] == "smooth.toml" and raw["base_points_kept"] == old.A_sw.size - 1
-    for a, th in zip(old.A_sw, old.theta):
-        if a != -60.0:
-            assert new.theta[list(new.A_sw).index(a)] == pytest.approx(th, abs=0.006)
-    assert new.theta[list(new.A_sw).index(-60.0)] == pytest.approx(31.0)
-    assert new.theta[list(new.A_sw).index(-59.25)] == pytest.approx(36.0)
+    new_a = [round(float(x), 3) for x in new.A_sw]
+    for a, t in zip(A, th):
+        if a != a_replaced:
+            assert new.theta[new_a.index(round(a, 3))] == pytest.approx(t, abs=0.006)
+    assert new.theta[new_a.index(round(a_replaced, 3))] == pytest.approx(angles[a_replaced], abs=0.006)
+    assert new.theta[new_a.index(a_added)] == pytest.approx(angles[a_added], abs=0.006)
     assert new.A_sw.size == old.A_sw.size + 1
     assert (new.surface_tension, new.surface_tension_err) == (old.surface_tension, old.surface_tension_err)
     argv = ["calibrate", "--out", str(tmp_path / "u.toml"), "--A-sw", "-60.0", "--base", "particles", "--quiet"]
