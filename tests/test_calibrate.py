@@ -206,3 +206,27 @@ def test_a_base_table_keeps_its_points_except_where_new_runs_measure(tmp_path, m
     assert cli.main(argv) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "--base" in err and "walls" in err, err
+
+
+def test_a_base_point_is_kept_and_said_where_the_new_runs_give_none(tmp_path, monkeypatch, capsys):
+    """--base: runs at an A_sw that give no usable point (both still drifting) leave the
+    base table's point there as it was, and the command says so."""
+    from dpdbridge.commands import calibrate
+
+    old = calibration.load("smooth")
+    a = float(old.A_sw[len(old.A_sw) // 2])
+
+    def analyze(path, discard=0):
+        return {"A_sw": a, "film": False, "contact_angle": 30.0, "contact_angle_err": 0.5, "converged": False,
+                "block_angles": [25.0, 30.0]}
+
+    monkeypatch.setattr(calibrate, "run_jobs", lambda jobs, *args, **kwargs: {})
+    monkeypatch.setattr(calibrate, "_analysis", analyze)
+    monkeypatch.setattr(calibrate, "cost", lambda p: {"cpu_s": 1.0})
+    monkeypatch.setattr(calibrate, "steps_done", lambda p: 100000)
+    out = tmp_path / "t.toml"
+    assert cli.main(["calibrate", "--out", str(out), "--A-sw", repr(a), "--base", "smooth"]) == 0
+    err = capsys.readouterr().err
+    assert "give no point" in err and "kept" in err, err
+    new = calibration.load(str(out))
+    assert np.allclose(new.A_sw, old.A_sw) and np.allclose(new.theta, old.theta, atol=0.006)

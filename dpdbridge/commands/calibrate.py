@@ -194,6 +194,9 @@ def main(args):
     base = None
     if args.base:
         measured = [p["A_sw"] for p in points if p is not None]
+        for a in sorted(set(sides) - set(measured)):
+            log(f"--base: the runs at A_sw = {a:g} give no point (see above); the base table's point there, if "
+                "it has one, is kept")
         kept, base_table, base_path, st_source = _base_points(args.base, scene, measured)
         base = {"path": base_path, "kept": len(kept), "table": base_table, "source": st_source}
         log(f"--base {base_path}: kept {len(kept)} of its {base_table.A_sw.size} points, replaced "
