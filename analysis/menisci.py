@@ -60,6 +60,22 @@ def _interface(rho, xc, level, from_left, reach=1.0):
     return float(x_inner - depth if from_left else x_inner + depth)
 
 
+def stage_frames(h5):
+    """The frames of an open bridge run taken on a sampled step (inside a u-step's sampling
+    window), by u-step: ({stage: [(frame index, gap at that step)]}, {stage: mean u})."""
+    pos = h5["particles/all/position"]
+    nf = min(pos["step"].shape[0], pos["value"].shape[0])
+    fsteps = pos["step"][:nf]
+    s_stage, stage = output.read_observable(h5, "stage")
+    _, gap = output.read_observable(h5, "gap")
+    _, u = output.read_observable(h5, "u")
+    k = np.minimum(np.searchsorted(s_stage, fsteps), s_stage.size - 1)
+    frames = {}
+    for f in np.flatnonzero(s_stage[k] == fsteps):
+        frames.setdefault(int(stage[k[f]]), []).append((int(f), float(gap[k[f]])))
+    return frames, {int(st): float(np.mean(u[stage == st])) for st in np.unique(stage)}
+
+
 def angles(path, bin_x=0.25, bin_z=0.5, skip=0.75, min_frames=1):
     """Per u-step with at least `min_frames` frames in its sampling window: {stage, u,
     gap, n_frames, angles: {line: degrees}, rms: {'rear', 'front': rms distance of the
@@ -70,20 +86,8 @@ def angles(path, bin_x=0.25, bin_z=0.5, skip=0.75, min_frames=1):
         b = _bridge(h5)
         n_fluid = int(h5["parameters"].attrs.get("n_fluid", 0)) or None
         pos = h5["particles/all/position"]
-        nf = min(pos["step"].shape[0], pos["value"].shape[0])
-        fsteps = pos["step"][:nf]
-        s_stage, stage = output.read_observable(h5, "stage")
-        s_gap, gap = output.read_observable(h5, "gap")
         box = h5["particles/all/box/edges/value"][0]
-        # the frames taken on a sampled step (inside a u-step's sampling window)
-        k = np.searchsorted(s_stage, fsteps)
-        k = np.minimum(k, s_stage.size - 1)
-        sampled = s_stage[k] == fsteps
-        frames = {}
-        for f in np.flatnonzero(sampled):
-            frames.setdefault(int(stage[k[f]]), []).append((int(f), float(gap[k[f]])))
-        s_u, u = output.read_observable(h5, "u")
-        u_of = {int(st): float(np.mean(u[stage == st])) for st in np.unique(stage)}
+        frames, u_of = stage_frames(h5)
         level = float(b["contact_level"])
         L, xc0, z0 = float(b["L"]), float(b["x_centre"]), float(b["z_bottom"])
         width = float(b["width"]) if b["pad"] == "strip" else L

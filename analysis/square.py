@@ -32,12 +32,13 @@ import numpy as np
 
 from dpdbridge import output, scene as scenes
 from dpdbridge.contact import pad_lines
+from .menisci import _interface, stage_frames
 
 LINES = ("bottom_rear", "bottom_front", "top_rear", "top_front")
 
 
 def maps(path, bin_y=2.0, corner=4.0, margin=3.0, min_frames=1, bin_z=0.5, bin_side=0.25, side_reach=4.0,
-         skip=0.75):
+         skip=0.75, us=None):
     """Per u-step with at least `min_frames` frames in its sampling window: {stage, u,
     gap, n_frames, x_edges, y_edges (y from the pads' centre; the maps reach `margin`
     beyond the pads' lateral sides), bottom, top (density maps [nx, ny + 2 margin rows]),
@@ -45,7 +46,8 @@ def maps(path, bin_y=2.0, corner=4.0, margin=3.0, min_frames=1, bin_z=0.5, bin_s
     wet_fraction [2] (of L^2), receded_sides, receded_centre [2] (bottom rear, top
     front: r_c inside the pad's edge), lateral (`_lateral`: the lateral sides' y(z) where
     the pads overlap along x, and their bulge beyond the pads' edges at mid-gap)}.  A
-    ValueError for a run whose pads are not square or that has no frames."""
+    ValueError for a run whose pads are not square or that has no frames.  us: read only
+    the u-steps nearest these offsets (those `pick` would choose; default: every one)."""
     with output.open_run(path) as h5:
         b = json.loads(h5["parameters"].attrs["bridge"])
         if b["pad"] != "square":
@@ -56,18 +58,14 @@ def maps(path, bin_y=2.0, corner=4.0, margin=3.0, min_frames=1, bin_z=0.5, bin_s
             raise ValueError(f"{path}: no frames (output.frames_every) to read the pads' wetted areas from")
         n_fluid = int(h5["parameters"].attrs.get("n_fluid", 0)) or None
         pos = h5["particles/all/position"]
-        nf = min(pos["step"].shape[0], pos["value"].shape[0])
-        fsteps = pos["step"][:nf]
-        s_stage, stage = output.read_observable(h5, "stage")
-        _, gap = output.read_observable(h5, "gap")
-        _, u = output.read_observable(h5, "u")
         box = h5["particles/all/box/edges/value"][0]
-        k = np.minimum(np.searchsorted(s_stage, fsteps), s_stage.size - 1)
-        sampled = s_stage[k] == fsteps
-        frames = {}
-        for f in np.flatnonzero(sampled):
-            frames.setdefault(int(stage[k[f]]), []).append((int(f), float(gap[k[f]])))
-        u_of = {int(st): float(np.mean(u[stage == st])) for st in np.unique(stage)}
+        frames, u_of = stage_frames(h5)
+        frames = {st: fs for st, fs in frames.items() if len(fs) >= min_frames}
+        if us is not None and frames:
+            have = sorted(frames)
+            at = np.array([u_of.get(st, np.nan) for st in have])
+            chosen = {have[int(np.nanargmin(np.abs(at - x)))] for x in us}
+            frames = {st: frames[st] for st in chosen}
         level, L = float(b["contact_level"]), float(b["L"])
         xc0, z0 = float(b["x_centre"]), float(b["z_bottom"])
         layer = float(sc.shear.contact_layer)
@@ -85,8 +83,6 @@ def maps(path, bin_y=2.0, corner=4.0, margin=3.0, min_frames=1, bin_z=0.5, bin_s
         out = []
         for st in sorted(frames):
             fs = frames[st]
-            if len(fs) < min_frames:
-                continue
             uu = u_of.get(st, float("nan"))
             counts = {"bottom": np.zeros((nx, ny + 2 * m)), "top": np.zeros((nx, ny + 2 * m))}
             g = float(np.mean([x[1] for x in fs]))
@@ -138,7 +134,6 @@ def _lateral(counts, ye, ze, volume_x, level, L, skip):
     along x).  None where the pads do not overlap."""
     if volume_x <= 0:
         return None
-    from .menisci import _interface
     rho = counts / (volume_x * np.diff(ye)[0] * np.diff(ze)[0])
     yc, zc = 0.5 * (ye[:-1] + ye[1:]), 0.5 * (ze[:-1] + ze[1:])
     keep = np.flatnonzero((zc >= skip) & (zc <= ze[-1] - skip))
