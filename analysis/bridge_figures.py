@@ -535,9 +535,9 @@ def plot(path_or_result, outdir, snapshot_u=None):
             written.append(p)
         if r.get("square"):
             from . import square
-            rows = square.maps(r["file"])
             us = sorted({0.0, float(r["u"][-1])} | ({float(r["u1_model"])} if r.get("u1_model") is not None
                                                      and r["u1_model"] < r["u"][-1] else set()))
+            rows = square.maps(r["file"], us=us)      # only the u-steps the figure shows
             p = outdir / f"{stem}_top_view.png"
             square.top_view(rows, p, us, title=f"{stem}: the pads' wetted areas from above (contact layer)")
             written.append(p)
