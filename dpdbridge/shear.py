@@ -294,6 +294,7 @@ class PadBody:
         self.protocol = protocol
         self.mass = float(mass)
         self.mass_z = float(mass if mass_z is None else mass_z)
+        self._inertia = np.array([self.mass, self.mass, self.mass_z])   # per axis, for the kicks
         self.load = float(load)
         self.damping = float(damping)
         self.releases = protocol.mode == "released"
@@ -367,8 +368,7 @@ class PadBody:
         if not free.any():
             return
         f = self.f + self.f_contact + np.where(self._thermal(st.step), self.f_thermal, 0.0)
-        a = (f - self.damping * self.v - np.array([0.0, 0.0, self.load])) / np.array([self.mass, self.mass,
-                                                                                         self.mass_z])
+        a = (f - self.damping * self.v - np.array([0.0, 0.0, self.load])) / self._inertia
         self.v = np.where(free, self.v + 0.5 * dt * a, self.v)
 
     def take(self, impulse, step, thermal=False):
@@ -384,7 +384,7 @@ class PadBody:
         if thermal:
             axes = self._thermal(step)
             if axes.any():
-                self.v = np.where(axes, self.v + np.asarray(impulse) / self.mass, self.v)
+                self.v = np.where(axes, self.v + np.asarray(impulse) / self._inertia, self.v)
             return
         self.f_contact = np.where(self._free(step), np.asarray(impulse, dtype=float) / self.protocol.dt, 0.0)
 
