@@ -55,6 +55,11 @@ def test_the_wetted_areas_and_lines_of_each_u_step(run):
             assert r["lines"][name].shape == (4,)
     s = square.summary(rows)
     assert s["u"] == [r["u"] for r in rows] and len(s["lines"]["top_front"][0]) == 4 and len(s["y"]) == 4
+    # us=: only the u-steps nearest the offsets asked, each the same as in the full read
+    some = square.maps(run, us=[0.9, 2.4])
+    assert [r["u"] for r in some] == [rows[1]["u"], rows[2]["u"]]
+    for a, b in zip(some, rows[1:]):
+        assert np.array_equal(a["bottom"], b["bottom"]) and np.array_equal(a["wet_area"], b["wet_area"])
 
 
 def test_the_top_view_is_drawn_and_analyze_reports_the_square_block(run, tmp_path, capsys):
