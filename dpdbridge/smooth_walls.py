@@ -58,6 +58,15 @@ def _near_image(p, lo, hi, L, periodic, spans):
     return c + d
 
 
+@njit(cache=True, inline="always")
+def _within(p0, p1, p2, lo, hi, spans, k, s):
+    """Whether (p0, p1, p2) lies within s of box k (lo, hi, spans [nb, 3]): else its box
+    integrals are zero, and the caller skips them."""
+    return ((spans[k, 0] or (lo[k, 0] - s < p0 < hi[k, 0] + s))
+            and (spans[k, 1] or (lo[k, 1] - s < p1 < hi[k, 1] + s))
+            and (spans[k, 2] or (lo[k, 2] - s < p2 < hi[k, 2] + s)))
+
+
 @njit(cache=True, parallel=True)
 def fields(pos, n, box, periodic, s_lo, s_hi, s_spans, r_lo, r_hi, r_spans, r_amp, r_solid, rho_w, r_c, r_d,
            tab_c, tab_d, tab_rho, rho_norm, rho, gc, gd, weight, energy, B, rho_s):
@@ -73,27 +82,43 @@ def fields(pos, n, box, periodic, s_lo, s_hi, s_spans, r_lo, r_hi, r_spans, r_am
     ns = s_lo.shape[0]
     nr = r_lo.shape[0]
     half_c = 0.5 * r_c
+    # the tables as arrays, not tuples, inside the loop (see wallfield.box_integral_xyz)
+    c_par, c_bi, c_tri = tab_c
+    d_par, d_bi, d_tri = tab_d
+    if tab_rho is None:
+        q_par, q_bi, q_tri = tab_d
+    else:
+        q_par, q_bi, q_tri = tab_rho
     for i in prange(n):
         e = 0.0
         for s in range(ns):
             p0 = _near_image(pos[i, 0], s_lo[s, 0], s_hi[s, 0], box[0], periodic[0], s_spans[s, 0])
             p1 = _near_image(pos[i, 1], s_lo[s, 1], s_hi[s, 1], box[1], periodic[1], s_spans[s, 1])
             p2 = _near_image(pos[i, 2], s_lo[s, 2], s_hi[s, 2], box[2], periodic[2], s_spans[s, 2])
-            idd, gx, gy, gz = wallfield.box_integral(tab_d, p0, p1, p2, s_lo[s], s_hi[s], s_spans[s], r_d)
-            gd[i, s, 0] = rho_w * gx
-            gd[i, s, 1] = rho_w * gy
-            gd[i, s, 2] = rho_w * gz
             gc[i, s, 0] = 0.0
             gc[i, s, 1] = 0.0
             gc[i, s, 2] = 0.0
             if weight is not None:
                 weight[i, s] = 0.0
+            if not _within(p0, p1, p2, s_lo, s_hi, s_spans, s, r_d):
+                gd[i, s, 0] = 0.0
+                gd[i, s, 1] = 0.0
+                gd[i, s, 2] = 0.0
+                continue
+            idd, gx, gy, gz = wallfield.box_integral_xyz(
+                d_par, d_bi, d_tri, p0, p1, p2, s_lo[s, 0], s_lo[s, 1], s_lo[s, 2], s_hi[s, 0], s_hi[s, 1], s_hi[s, 2],
+                s_spans[s, 0], s_spans[s, 1], s_spans[s, 2], r_d)
+            gd[i, s, 0] = rho_w * gx
+            gd[i, s, 1] = rho_w * gy
+            gd[i, s, 2] = rho_w * gz
             if idd == 0.0:
                 continue
             if tab_rho is None:
                 rho[i] += rho_norm * rho_w * idd
             else:
-                irho, _, _, _ = wallfield.box_integral(tab_rho, p0, p1, p2, s_lo[s], s_hi[s], s_spans[s], r_d)
+                irho, _, _, _ = wallfield.box_integral_xyz(
+                    q_par, q_bi, q_tri, p0, p1, p2, s_lo[s, 0], s_lo[s, 1], s_lo[s, 2], s_hi[s, 0], s_hi[s, 1], s_hi[s, 2],
+                    s_spans[s, 0], s_spans[s, 1], s_spans[s, 2], r_d)
                 rho[i] += rho_norm * rho_w * irho
             e += 0.5 * B * r_d * rho_s * rho_w * idd
         for k in range(nr):
@@ -101,7 +126,11 @@ def fields(pos, n, box, periodic, s_lo, s_hi, s_spans, r_lo, r_hi, r_spans, r_am
             p0 = _near_image(pos[i, 0], r_lo[k, 0], r_hi[k, 0], box[0], periodic[0], r_spans[k, 0])
             p1 = _near_image(pos[i, 1], r_lo[k, 1], r_hi[k, 1], box[1], periodic[1], r_spans[k, 1])
             p2 = _near_image(pos[i, 2], r_lo[k, 2], r_hi[k, 2], box[2], periodic[2], r_spans[k, 2])
-            ic, gx, gy, gz = wallfield.box_integral(tab_c, p0, p1, p2, r_lo[k], r_hi[k], r_spans[k], r_c)
+            if not _within(p0, p1, p2, r_lo, r_hi, r_spans, k, r_c):
+                continue
+            ic, gx, gy, gz = wallfield.box_integral_xyz(
+                c_par, c_bi, c_tri, p0, p1, p2, r_lo[k, 0], r_lo[k, 1], r_lo[k, 2], r_hi[k, 0], r_hi[k, 1], r_hi[k, 2],
+                r_spans[k, 0], r_spans[k, 1], r_spans[k, 2], r_c)
             if ic == 0.0:
                 continue
             a = r_amp[k] * rho_w * half_c

@@ -405,10 +405,28 @@ def box_integral(tab, px, py, pz, lo, hi, spans, s):
     the periodic image nearest the box.  I is in length^3, the gradient in length^2:
     I = s^3 sum_c sign(c) P((c - r) / s), grad I = -s^2 sum_c sign(c) grad P((c - r) / s).
     """
+    par, bi, tri = tab
+    return box_integral_xyz(par, bi, tri, px, py, pz, lo[0], lo[1], lo[2], hi[0], hi[1], hi[2],
+                            spans[0], spans[1], spans[2], s)
+
+
+@njit(**_EVAL)
+def box_integral_xyz(par, bi, tri, px, py, pz, lo0, lo1, lo2, hi0, hi1, hi2, sp0, sp1, sp2, s):
+    """`box_integral` for a caller's loop over particles: the tables (par, bi, tri) as
+    three arrays and the box's corners and spans as scalars.  A tuple of arrays or an
+    array view passed in a parallel loop compiled with NRT costs reference counting at
+    every call (measured: 130 ns a call against 55 for a face point)."""
+    tab = (par, bi, tri)
     inv_s = 1.0 / s
-    nx, ux0, wx0, ux1, wx1 = _axis(px, lo[0], hi[0], spans[0], inv_s)
-    ny, uy0, wy0, uy1, wy1 = _axis(py, lo[1], hi[1], spans[1], inv_s)
-    nz, uz0, wz0, uz1, wz1 = _axis(pz, lo[2], hi[2], spans[2], inv_s)
+    nx, ux0, wx0, ux1, wx1 = _axis(px, lo0, hi0, sp0, inv_s)
+    if nx == 0:
+        return 0.0, 0.0, 0.0, 0.0
+    ny, uy0, wy0, uy1, wy1 = _axis(py, lo1, hi1, sp1, inv_s)
+    if ny == 0:
+        return 0.0, 0.0, 0.0, 0.0
+    nz, uz0, wz0, uz1, wz1 = _axis(pz, lo2, hi2, sp2, inv_s)
+    if nz == 0:
+        return 0.0, 0.0, 0.0, 0.0
     val = 0.0
     gx = 0.0
     gy = 0.0

@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from dpdbridge import scene as scenes, simulation, smooth_walls, solids
+from dpdbridge import scene as scenes, simulation, smooth_walls, solids, wallfield
 from dpdbridge.forcefield import Fluid, ForceField, State
 from dpdbridge.geometry import Solid
 from dpdbridge.neighbours import NeighbourList
@@ -63,6 +63,43 @@ def test_the_force_is_minus_the_gradient_of_the_energy(chemical):
                 e.append(ff.potential_energy(st, nl))
             st.pos[i, d] = pos[i, d]
             assert -(e[0] - e[1]) / (2 * h) == pytest.approx(force[i, d], abs=1e-6 * (1 + abs(force[i, d])))
+
+
+@pytest.mark.parametrize("solid", ["pad", "plate", "chemical"])
+def test_the_fields_kernel_is_the_box_integrals_particle_by_particle(solid):
+    """`smooth_walls.fields` (which skips the boxes a particle lies beyond the support of,
+    and passes the tables as arrays) against `wallfield.box_integral` called point by
+    point: the same density, field gradients, friction weights and energy, to the bit,
+    at points inside the support, on its edge, beyond it and across the periodic box."""
+    rng = np.random.default_rng(7)
+    pos = np.vstack([rng.random((300, 3)) * BOX,
+                     [[3.0, 3.0, 3.0 + 0.75], [3.0, 3.0, 3.0 + 1.0], [4.0 + 1.0, 3.0, 2.0], [7.9, 0.1, 3.2]]])
+    st, ff, nl = _system(pos, solid)
+    w = ff.walls
+    w.gamma_w = 1.0     # so that the friction's weights are written too
+    w.weight = np.empty((pos.shape[0], 1))
+    w.gc, w.gd = np.empty((pos.shape[0], 1, 3)), np.empty((pos.shape[0], 1, 3))
+    rho, energy = np.zeros(pos.shape[0]), np.empty(pos.shape[0])
+    w._fields(st, rho, energy)
+    f = w.fluid
+    for i, p in enumerate(pos):
+        def image(lo, hi, spans):
+            return np.array([smooth_walls._near_image(p[d], lo[d], hi[d], BOX[d], PERIODIC[d], spans[d])
+                             for d in range(3)])
+        q = image(w.lo[0], w.hi[0], w.s_spans[0])
+        idd, *gd = wallfield.box_integral(w.tab_c, *q, w.lo[0], w.hi[0], w.s_spans[0], f.r_d)
+        gc, weight = np.zeros(3), 0.0
+        e = 0.5 * f.B * f.r_d * w.rho_s * w.rho_w * idd
+        for k in range(len(w.r_amp)):
+            q = image(w.r_lo[k], w.r_hi[k], w.r_spans[k])
+            ic, *g = wallfield.box_integral(w.tab_c, *q, w.r_lo[k], w.r_hi[k], w.r_spans[k], f.r_c)
+            a = w.r_amp[k] * w.rho_w * 0.5 * f.r_c
+            gc += a * np.array(g)
+            weight += w.rho_w * ic
+            e += a * ic
+        assert rho[i] == w.rho_norm * w.rho_w * idd
+        assert np.array_equal(w.gd[i, 0], w.rho_w * np.array(gd)) and np.array_equal(w.gc[i, 0], gc)
+        assert w.weight[i, 0] == weight and energy[i] == pytest.approx(e, rel=1e-15, abs=1e-300)
 
 
 def test_a_flat_wall_gives_the_half_space_closed_forms():
