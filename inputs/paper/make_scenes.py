@@ -33,6 +33,16 @@ perimeters; here a chemical step does it: flat plates whose surroundings have no
 attraction (A_sw_of = 0, a non-wetting surface near 180 degrees), which holds a line at
 any angle from theta to about 180 degrees (the statics' 'held' edge).
 
+Square pads sample 2,500 steps per u-step where strips sample 5,000 (the same u-steps,
+equilibration and pad speed): the force of a square pad averages over L = 40 r_c of
+contact line where a strip's averages over W = 4, so its relative error bar per u-step
+is about half the strip's even at half the sampling (the coarse 65-50 square run,
+1,500 steps per u-step: +-1.2 % at u_max, against +-2.5 % for the strip at 5,000), and
+a row costs 2.8e9-3.0e9 particle-steps (65-10, whose sweep is the longest, 3.7e9): about
+one CPU-hour at 1e-6 CPU-s per particle-step (at 5,000: 5.3e9 for 65-50).  `dpdbridge
+bench --scene` puts the square at the bulk liquid's cost per particle-step, 64 % of it
+the pair forces: no part of the scene is left to cut but the steps.
+
 Square pads take the strips' fill: the adsorbed excess scales with the pads' area, as the
 volume does; the lateral menisci of a square bridge (absent on a strip) are not in that
 measurement, so a square run's gap at rest (`dpdbridge analyze`) says how far it holds.
@@ -52,6 +62,10 @@ RLIST = 1.3
 # at rest h(0) of each AR 1/10 scene at fill 1.0 (20,000 steps, u = 0; 0-0: 3.661, 65-10:
 # 3.698, 65-35: 3.726, 50-50: 3.705, 65-50: 3.732, 65-80: 3.803), fill = 1 + (h - h(0)) / h
 FILL = {(0, 0): 1.085, (65, 10): 1.076, (65, 35): 1.068, (50, 50): 1.074, (65, 50): 1.067, (65, 80): 1.049}
+# steps sampled per u-step: a square pad's force is the mean over L / W = 10 times a
+# strip's width at AR 1/10, so half the strip's sampling leaves its relative error bar
+# at about half the strip's, and brings a row within one CPU-hour (module docstring)
+SAMPLING = {"strip": 5000, "square": 2500}
 # pairs whose lines a chemical step to non-wetting surroundings holds (see above)
 CHEMICAL = {(0, 0)}
 
@@ -84,7 +98,7 @@ du = {du!r}
 u_end = {u_end:g}
 move_velocity = 0.1
 equilibration = 500
-sampling = 5000
+sampling = {sampling}
 
 [run]
 dt = 0.01
@@ -94,7 +108,7 @@ equilibration = 2000
 [output]
 every = 10
 checkpoint = 5000
-frames_every = 500   # ten frames per u-step's sampling, for the menisci's shapes and angles
+frames_every = {frames_every}   # ten frames per u-step's sampling, for the menisci's shapes and angles
 observables = ["temperature"]
 """
 
@@ -137,9 +151,11 @@ def values(tb, tt, ar, pad="strip"):
     width = W if pad == "strip" else L
     n = int(6.05 * L * H * width * FILL.get((tb, tt), 1.0))
     stages = math.ceil(u_end / du)
-    steps = 2000 + 5000 + stages * (int(math.ceil(du / 0.1 / 0.01 / 10)) * 10 + 5500)
+    sampling = SAMPLING[pad]
+    steps = 2000 + sampling + stages * (int(math.ceil(du / 0.1 / 0.01 / 10)) * 10 + 500 + sampling)
     chemical = (tb, tt) in CHEMICAL
     return dict(tb=tb, tt=tt, pad=pad, L=L, h=H, umax=umax, u_end=u_end, n=n, steps=steps, Lx=Lx, Ly=Ly, du=du,
+                sampling=sampling, frames_every=sampling // 10,
                 fill=FILL.get((tb, tt), 1.0), confinement="chemical" if chemical else "topographic",
                 around="\nA_sw_of = 0.0   # non-wetting surroundings: the step holds the lines" if chemical else "")
 
