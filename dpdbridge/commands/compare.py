@@ -42,8 +42,9 @@ def main(args) -> int:
         print(jsonsafe.dumps({"runs": rows, "units": {"lengths": "r_c", "rel_err": "fraction"}}))
     else:
         sys.stdout.write(table)
-        sys.stdout.write("at the model's u_max (eq. 12): F/(gamma W) measured, in the exact statics of the run's "
-                         "own geometry and gap, and in the model; X against Y = X/Y - 1 of F there. u1, u2 in r_c "
+        sys.stdout.write("at the model's u_max (eq. 12): F/(gamma W) (W: a strip's width, a square pad's side L) "
+                         "measured, in the exact statics of the run's own geometry and gap (strips; a square pad "
+                         "has none), and in the model; X against Y = X/Y - 1 of F there. u1, u2 in r_c "
                          "(measured: where a pad's wet length starts to fall; statics: where its line leaves its "
                          "edge). Receding slide: how fast each pad's wet length falls where the statics has its "
                          "line off its edge (1: with the pad). Errors 1 s.e.: block-averaged, and for a cell run "
