@@ -3,8 +3,9 @@ displacements", Microfluid. Nanofluid. 18, 695–708 (2015): python inputs/paper
 
 Pairs theta_b-theta_t of Table I at AR = h/L = 1/40, 1/20, 1/10, strip pads (periodic
 along y, W = 4 r_c), topographic confinement; the six pairs on square pads (L x L) at
-AR 1/10; table1.toml, the sweep of the 18 strip scenes, and table1_square.toml, the sweep
-of the six square ones (`dpdbridge sweep`).
+AR 1/10, and the 65-50 pair on square pads at AR 1/20; table1.toml, the sweep of the 18
+strip scenes, and table1_square.toml, the sweep of the six square ones at AR 1/10
+(`dpdbridge sweep`).
 
 Resolution: h = 4 r_c.  The liquid-vapour interface of the default liquid is about
 1 r_c wide, so h = 4 r_c is the smallest gap whose meniscus is mostly liquid rather than
@@ -190,7 +191,8 @@ def main():
     squares = [(f"square_{tb}-{tt}_AR1-10", tb, tt, "1-10", 1 / 10) for tb, tt in PAIRS]
     for stem, tb, tt, name, ar in names:
         (here / f"{stem}.toml").write_text(scene(tb, tt, name, ar))
-    for stem, tb, tt, name, ar in squares:
+    # one square row at AR 1/20 too (L = 80, about 165,000 particles), outside the sweep
+    for stem, tb, tt, name, ar in squares + [("square_65-50_AR1-20", 65, 50, "1-20", 1 / 20)]:
         (here / f"{stem}.toml").write_text(scene(tb, tt, name, ar, pad="square"))
     (here / "table1.toml").write_text(sweep_file(SWEEP_HEAD, "strip_65-50_AR1-10.toml", names, "strip"))
     (here / "table1_square.toml").write_text(sweep_file(SQUARE_HEAD, "square_65-50_AR1-10.toml", squares, "square"))
