@@ -63,8 +63,7 @@ def maps(path, bin_y=2.0, corner=4.0, margin=3.0, min_frames=1, bin_z=0.5, bin_s
         frames = {st: fs for st, fs in frames.items() if len(fs) >= min_frames}
         if us is not None and frames:
             have = sorted(frames)
-            at = np.array([u_of.get(st, np.nan) for st in have])
-            chosen = {have[int(np.nanargmin(np.abs(at - x)))] for x in us}
+            chosen = {have[k] for k in _nearest([u_of.get(st, np.nan) for st in have], us)}
             frames = {st: frames[st] for st in chosen}
         level, L = float(b["contact_level"]), float(b["L"])
         xc0, z0 = float(b["x_centre"]), float(b["z_bottom"])
@@ -167,6 +166,13 @@ def summary(rows):
             "lines": {name: [[float(v) for v in r["lines"][name]] for r in rows] for name in LINES}}
 
 
+def _nearest(have, us):
+    """For each offset of `us`, the index of the nearest value of `have` (NaN ones
+    never chosen): the one rule by which `maps(us=...)` reads and `pick` chooses."""
+    have = np.asarray(have, dtype=float)
+    return [int(np.nanargmin(np.abs(have - x))) for x in us]
+
+
 def pick(rows, us):
     """The rows nearest each of the offsets `us` (default: the first, the middle and the
     last u-step)."""
@@ -174,8 +180,7 @@ def pick(rows, us):
         return []
     if us is None:
         return [rows[0], rows[len(rows) // 2], rows[-1]] if len(rows) >= 3 else list(rows)
-    have = np.array([r["u"] for r in rows])
-    return [rows[int(np.argmin(np.abs(have - x)))] for x in us]
+    return [rows[k] for k in _nearest([r["u"] for r in rows], us)]
 
 
 def top_view(rows, path, us=None, title=None):
