@@ -35,7 +35,8 @@ attraction (A_sw_of = 0, a non-wetting surface near 180 degrees), which holds a 
 any angle from theta to about 180 degrees (the statics' 'held' edge).
 
 Square pads sample 2,500 steps per u-step where strips sample 5,000 (the same u-steps,
-equilibration and pad speed): the force of a square pad averages over L = 40 r_c of
+equilibration and move velocity, so the pad's mean speed is 1.8 times the strips', and
+the strips' force rises with that speed: docs/table1.md): the force of a square pad averages over L = 40 r_c of
 contact line where a strip's averages over W = 4, so its relative error bar per u-step
 is about half the strip's even at half the sampling (the coarse 65-50 square run,
 1,500 steps per u-step: +-1.2 % at u_max, against +-2.5 % for the strip at 5,000), and
